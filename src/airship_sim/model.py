@@ -1,0 +1,327 @@
+"""The 6-DOF airship model of `shared/design/model.md`, one function per equation.
+
+Frames: earth NED, body FRD with its origin at the centre of volume (CV). States:
+eta = [x, y, z, phi, theta, psi] (m, rad; ZYX Euler angles), nu = [u, v, w, p, q, r] (m/s, rad/s,
+body frame). Actuators u = [T, mu, deL, deR, dr, Tt] (N, rad, rad, rad, rad, N).
+
+The equations are compiled with numba (`cache=True`) so that one implementation serves the plant's
+RK4 (one point per call), the UKF (37 sigma points per step) and the controller's nominal model.
+Parameters travel as one numpy structured scalar (`PARAMS_DTYPE`, built by `plant_params`):
+fields are the vehicle's symbols plus the mass matrix, its inverse and the wind, so that jitted
+code reads `params.CX1` as the spec does (Python code reads `params['CX1']`). A plant with other
+parameters (a disturbed one, the nominal one) is another record. Pass `np.void` records, not
+`np.record`: numba dispatches the latter about 15x slower.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+from numba import njit
+
+from airship_sim.vehicle import Vehicle
+
+#: Plant state x = [eta (6), nu (6), applied actuators (6)].
+STATE_SIZE = 18
+
+_SCALARS = (
+    'rho', 'g', 'm', 'W', 'B', 'Jx', 'Jy', 'Jz', 'Jxz',
+    'a11', 'a22', 'a33', 'a44', 'a55', 'a66',
+    'CX1', 'CX2', 'CY1', 'CY2', 'CY3', 'CY4', 'CZ1', 'CZ2', 'CZ3', 'CZ4',
+    'CL2', 'CL3', 'CM1', 'CM2', 'CM3', 'CM4', 'CN1', 'CN2', 'CN3', 'CN4',
+    'Zq_lin', 'Mq_lin', 'Lp_lin', 'Kqq', 'Kpp', 'xp', 'yp', 'zp', 'xt', 'zt',
+)
+#: Aerodynamic coefficients that a disturbance may scale.
+AERO_COEFFICIENTS = tuple(name for name in _SCALARS if name.startswith('C'))
+
+PARAMS_DTYPE = np.dtype(
+    [(name, np.float64) for name in _SCALARS]
+    + [
+        ('r_G', np.float64, (3,)),       # CG from the CV, body FRD, m
+        ('M', np.float64, (6, 6)),       # mass matrix with added mass
+        ('M_inv', np.float64, (6, 6)),
+        ('u_min', np.float64, (6,)),
+        ('u_max', np.float64, (6,)),
+        ('u_tau', np.float64, (6,)),     # actuator lag time constants, s
+        ('wind_ned', np.float64, (3,)),  # wind velocity in NED, m/s (zero in the nominal model)
+    ],
+    align=True,
+)
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """Cross-product matrix S(a), S(a) b = a x b."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def mass_matrix(vehicle: Vehicle, r_G: np.ndarray | None = None) -> np.ndarray:
+    """M = [[m I, -m S(r_G)], [m S(r_G), J_cv]] + diag(a11..a66) + fin coupling, body FRD.
+
+    J_cv = [[Jx, 0, -Jxz], [0, Jy, 0], [-Jxz, 0, Jz]] about the CV (kg m^2); the fin added-mass
+    coupling is M[1,5] = M[5,1] -= a_fin l_fin_am and M[2,4] = M[4,2] += a_fin l_fin_am.
+    `r_G` overrides the vehicle's CG (a CG shift keeps J_cv: the moved mass is small).
+    """
+    v = vehicle
+    rg = np.asarray(v.r_G if r_G is None else r_G, dtype=float)
+    mass = np.zeros((6, 6))
+    mass[:3, :3] = v.m * np.eye(3)
+    mass[:3, 3:] = -v.m * skew(rg)
+    mass[3:, :3] = v.m * skew(rg)
+    mass[3:, 3:] = [[v.Jx, 0.0, -v.Jxz], [0.0, v.Jy, 0.0], [-v.Jxz, 0.0, v.Jz]]
+    mass += np.diag([v.a11, v.a22, v.a33, v.a44, v.a55, v.a66])
+    coupling = v.a_fin * v.l_fin_am
+    mass[1, 5] -= coupling
+    mass[5, 1] -= coupling
+    mass[2, 4] += coupling
+    mass[4, 2] += coupling
+    return mass
+
+
+def plant_params(
+    vehicle: Vehicle,
+    *,
+    r_G: np.ndarray | None = None,
+    aero_scale: Mapping[str, float] | None = None,
+    wind_ned: np.ndarray | None = None,
+) -> np.void:
+    """Build the parameter record of a plant: the vehicle, optionally with a shifted CG (m, body
+    FRD), scaled aerodynamic coefficients (name -> factor) and a wind (m/s, NED)."""
+    record = np.zeros(1, dtype=PARAMS_DTYPE)[0]
+    for name in _SCALARS:
+        record[name] = vehicle.W if name == 'W' else getattr(vehicle, name)
+    for name, factor in (aero_scale or {}).items():
+        if name not in AERO_COEFFICIENTS:
+            raise KeyError(f'{name!r} is not an aerodynamic coefficient; known: {AERO_COEFFICIENTS}')
+        record[name] = getattr(vehicle, name) * factor
+    rg = np.asarray(vehicle.r_G if r_G is None else r_G, dtype=float)
+    mass = mass_matrix(vehicle, rg)
+    record['r_G'] = rg
+    record['M'] = mass
+    record['M_inv'] = np.linalg.inv(mass)
+    record['u_min'] = vehicle.u_min
+    record['u_max'] = vehicle.u_max
+    record['u_tau'] = vehicle.u_tau
+    record['wind_ned'] = np.zeros(3) if wind_ned is None else wind_ned
+    return record
+
+
+@njit(cache=True)
+def rotation_body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R = Rz(psi) Ry(theta) Rx(phi): body FRD -> earth NED."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    rot = np.empty((3, 3))
+    rot[0, 0] = cp * ct
+    rot[0, 1] = cp * st * sf - sp * cf
+    rot[0, 2] = cp * st * cf + sp * sf
+    rot[1, 0] = sp * ct
+    rot[1, 1] = sp * st * sf + cp * cf
+    rot[1, 2] = sp * st * cf - cp * sf
+    rot[2, 0] = -st
+    rot[2, 1] = ct * sf
+    rot[2, 2] = ct * cf
+    return rot
+
+
+@njit(cache=True)
+def kinematics_matrix(eta: np.ndarray) -> np.ndarray:
+    """J(eta) = blockdiag(R, T), eta_dot = J nu, with
+    T = [[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi/c_theta, c_phi/c_theta]].
+    Singular at theta = +-90 deg (the plant stops before it)."""
+    phi, theta = eta[3], eta[4]
+    jac = np.zeros((6, 6))
+    jac[:3, :3] = rotation_body_to_ned(phi, theta, eta[5])
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    jac[3, 3] = 1.0
+    jac[3, 4] = sf * tt
+    jac[3, 5] = cf * tt
+    jac[4, 4] = cf
+    jac[4, 5] = -sf
+    jac[5, 4] = sf / ct
+    jac[5, 5] = cf / ct
+    return jac
+
+
+@njit(cache=True)
+def kinematics(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """eta_dot = J(eta) nu: NED position rate (m/s) and Euler angle rates (rad/s)."""
+    return kinematics_matrix(eta) @ nu
+
+
+@njit(cache=True)
+def coriolis_centrifugal(nu: np.ndarray, params: np.void) -> np.ndarray:
+    """F_d(nu): Coriolis and centrifugal generalized force, body FRD (N, N m).
+
+    With m_t = (m + a11, m + a22, m + a33) and J_t = J_cv + diag(a44, a55, a66):
+    F = -w x (m_t o v) - m w x (w x r_G);  T = -w x (J_t w) - m r_G x (w x v).
+    The hull's Munk moment is not here: it is in the aerodynamics (C*1 terms).
+    """
+    p = params
+    v = nu[:3]
+    w = nu[3:]
+    m_t_v = np.array([(p.m + p.a11) * v[0], (p.m + p.a22) * v[1], (p.m + p.a33) * v[2]])
+    j_t_w = np.array([
+        (p.Jx + p.a44) * w[0] - p.Jxz * w[2],
+        (p.Jy + p.a55) * w[1],
+        (p.Jz + p.a66) * w[2] - p.Jxz * w[0],
+    ])
+    w_x_v = np.cross(w, v)
+    force = -np.cross(w, m_t_v) - p.m * np.cross(w, np.cross(w, p.r_G))
+    torque = -np.cross(w, j_t_w) - p.m * np.cross(p.r_G, w_x_v)
+    out = np.empty(6)
+    out[:3] = force
+    out[3:] = torque
+    return out
+
+
+@njit(cache=True)
+def aerostatics(eta: np.ndarray, params: np.void) -> np.ndarray:
+    """G(eta) = [(W - B) g_b, W r_G x g_b], body FRD (N, N m): weight at the CG, buoyancy at the CV,
+    with g_b = (-sin theta, sin phi cos theta, cos phi cos theta) the down direction in body axes."""
+    p = params
+    phi, theta = eta[3], eta[4]
+    g_b = np.array([-math.sin(theta), math.sin(phi) * math.cos(theta),
+                    math.cos(phi) * math.cos(theta)])
+    out = np.empty(6)
+    out[:3] = (p.W - p.B) * g_b
+    out[3:] = p.W * np.cross(p.r_G, g_b)
+    return out
+
+
+@njit(cache=True)
+def air_relative_velocity(eta: np.ndarray, nu: np.ndarray, wind_ned: np.ndarray) -> np.ndarray:
+    """nu_r = nu - [R^T v_wind; 0]: body velocity relative to the air (m/s, rad/s, body FRD)."""
+    rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
+    nu_r = nu.copy()
+    nu_r[:3] -= rot.T @ wind_ned
+    return nu_r
+
+
+@njit(cache=True)
+def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray:
+    """A(nu_r, delta): aerodynamic force and moment, body FRD (N, N m).
+
+    q = 1/2 rho Va^2, alpha = atan2(w_r, u_r), beta = asin(v_r / Va); surfaces from the applied
+    actuators: de = (deL + deR) / 2, da = (deL - deR) / 2, dr (rad). Zero force at Va = 0.
+    X = q[CX1 cos(a)|cos(a)| cos^2(b) + CX2 (sin2a sin(a/2) + sin2b sin(b/2))]
+    Y = q[CY1 cos(b/2) sin2b + CY2 sin2b + CY3 sin(b)|sin(b)| + CY4 dr] + Zq_lin Va r
+    Z = q[CZ1 cos(a/2) sin2a + CZ2 sin2a + CZ3 sin(a)|sin(a)| + CZ4 de] - Zq_lin Va q
+    L = q[CL2 sin(b)|sin(b)| + CL3 da] - Lp_lin Va p - Kpp |p| p
+    M = q[CM1 cos(a/2) sin2a + CM2 sin2a + CM3 sin(a)|sin(a)| + CM4 de] - Mq_lin Va q - Kqq |q| q
+    N = q[CN1 cos(b/2) sin2b + CN2 sin2b + CN3 sin(b)|sin(b)| + CN4 dr] - Mq_lin Va r - Kqq |r| r
+    """
+    c = params
+    u_r, v_r, w_r = nu_r[0], nu_r[1], nu_r[2]
+    p, q, r = nu_r[3], nu_r[4], nu_r[5]
+    airspeed = math.sqrt(u_r * u_r + v_r * v_r + w_r * w_r)
+    if airspeed > 1e-9:
+        alpha = math.atan2(w_r, u_r)
+        beta = math.asin(min(1.0, max(-1.0, v_r / airspeed)))
+    else:
+        alpha = 0.0
+        beta = 0.0
+    qbar = 0.5 * c.rho * airspeed * airspeed
+    de = 0.5 * (u[2] + u[3])
+    da = 0.5 * (u[2] - u[3])
+    dr = u[4]
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    sb = math.sin(beta)
+    cb = math.cos(beta)
+    s2a, s2b = math.sin(2.0 * alpha), math.sin(2.0 * beta)
+    ca2, cb2 = math.cos(0.5 * alpha), math.cos(0.5 * beta)
+    out = np.empty(6)
+    out[0] = qbar * (c.CX1 * ca * abs(ca) * cb * cb
+                     + c.CX2 * (s2a * math.sin(0.5 * alpha) + s2b * math.sin(0.5 * beta)))
+    out[1] = qbar * (c.CY1 * cb2 * s2b + c.CY2 * s2b + c.CY3 * sb * abs(sb) + c.CY4 * dr)
+    out[2] = qbar * (c.CZ1 * ca2 * s2a + c.CZ2 * s2a + c.CZ3 * sa * abs(sa) + c.CZ4 * de)
+    out[3] = qbar * (c.CL2 * sb * abs(sb) + c.CL3 * da)
+    out[4] = qbar * (c.CM1 * ca2 * s2a + c.CM2 * s2a + c.CM3 * sa * abs(sa) + c.CM4 * de)
+    out[5] = qbar * (c.CN1 * cb2 * s2b + c.CN2 * s2b + c.CN3 * sb * abs(sb) + c.CN4 * dr)
+    out[1] += c.Zq_lin * airspeed * r
+    out[2] -= c.Zq_lin * airspeed * q
+    out[3] -= c.Lp_lin * airspeed * p + c.Kpp * abs(p) * p
+    out[4] -= c.Mq_lin * airspeed * q + c.Kqq * abs(q) * q
+    out[5] -= c.Mq_lin * airspeed * r + c.Kqq * abs(r) * r
+    return out
+
+
+@njit(cache=True)
+def propulsion(u: np.ndarray, params: np.void) -> np.ndarray:
+    """P(u) = [T cos mu, Tt, -T sin mu, -zt Tt, T (zp cos mu + xp sin mu), xt Tt], body FRD
+    (N, N m): main thrust T tilted by mu about body y at (xp, +-yp, zp), tail rotor Tt along +y at
+    (xt, 0, zt). The surface deflections act through `aerodynamics`."""
+    p = params
+    thrust, tilt, tail = u[0], u[1], u[5]
+    ct, st = math.cos(tilt), math.sin(tilt)
+    out = np.empty(6)
+    out[0] = thrust * ct
+    out[1] = tail
+    out[2] = -thrust * st
+    out[3] = -p.zt * tail
+    out[4] = thrust * (p.zp * ct + p.xp * st)
+    out[5] = p.xt * tail
+    return out
+
+
+@njit(cache=True)
+def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray,
+                      params: np.void) -> np.ndarray:
+    """F_d(nu) + A(nu_r, delta) + G(eta) + P(u): the right-hand side of M nu_dot, body FRD."""
+    nu_r = air_relative_velocity(eta, nu, params.wind_ned)
+    return (coriolis_centrifugal(nu, params) + aerodynamics(nu_r, u, params)
+            + aerostatics(eta, params) + propulsion(u, params))
+
+
+@njit(cache=True)
+def dynamics(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
+             lumped_uncertainty: np.ndarray) -> np.ndarray:
+    """nu_dot = M^-1 (F_d + A + G + P(u) + d), body FRD (m/s^2, rad/s^2); d is the lumped
+    uncertainty (N, N m), zero for the true plant, estimated by the observer."""
+    return params.M_inv @ (generalized_force(eta, nu, u, params) + lumped_uncertainty)
+
+
+@njit(cache=True)
+def actuator_rate(u_applied: np.ndarray, u_command: np.ndarray, params: np.void) -> np.ndarray:
+    """First-order lag towards the command clipped to [u_min, u_max]: (sat(u_c) - u) / tau."""
+    target = np.minimum(np.maximum(u_command, params.u_min), params.u_max)
+    return (target - u_applied) / params.u_tau
+
+
+@njit(cache=True)
+def plant_rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray:
+    """x_dot = f(t, x, u, params) for x = [eta, nu, applied actuators] and command u
+    (python-control convention; the model is time-invariant, the time comes in via params)."""
+    eta = x[:6]
+    nu = x[6:12]
+    applied = x[12:]
+    x_dot = np.empty(STATE_SIZE)
+    x_dot[:6] = kinematics(eta, nu)
+    x_dot[6:12] = dynamics(eta, nu, applied, params, np.zeros(6))
+    x_dot[12:] = actuator_rate(applied, u, params)
+    return x_dot
+
+
+@njit(cache=True)
+def rk4_step(t: float, x: np.ndarray, u: np.ndarray, h: float, params: np.void) -> np.ndarray:
+    """One classical Runge-Kutta step of `plant_rhs` over h seconds, command and params held."""
+    k1 = plant_rhs(t, x, u, params)
+    k2 = plant_rhs(t + 0.5 * h, x + 0.5 * h * k1, u, params)
+    k3 = plant_rhs(t + 0.5 * h, x + 0.5 * h * k2, u, params)
+    k4 = plant_rhs(t + h, x + h * k3, u, params)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@njit(cache=True)
+def true_lumped_uncertainty(x: np.ndarray, true_params: np.void,
+                            nominal_params: np.void) -> np.ndarray:
+    """d = M_nom nu_dot_true - (F_d + A + G + P)_nom at the true state and applied actuators:
+    the generalized force (N, N m, body FRD) that the nominal model misses, wind included."""
+    eta = x[:6]
+    nu = x[6:12]
+    applied = x[12:]
+    nu_dot_true = dynamics(eta, nu, applied, true_params, np.zeros(6))
+    return nominal_params.M @ nu_dot_true - generalized_force(eta, nu, applied, nominal_params)
