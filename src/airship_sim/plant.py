@@ -1,0 +1,102 @@
+"""The true airship of a scenario, stepped at a fixed step: the simulator node's core."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from airship_sim import model
+from airship_sim.environment import Environment
+from airship_sim.scenario import Scenario
+from airship_sim.trim import level_flight_trim
+from airship_sim.vehicle import Vehicle
+
+#: The plant stops before the Euler kinematics become singular, rad.
+MAX_PITCH_RAD = math.radians(80.0)
+
+
+class PlantDivergedError(RuntimeError):
+    """The simulated airship left the region where the model holds (pitch near 90 deg, NaN)."""
+
+
+@dataclass(frozen=True)
+class Odometry:
+    """One odometry sample in the cores' frames: eta (NED, ZYX Euler) and nu (body FRD), with the
+    per-axis standard deviations of its noise, stamped with sim time t (s)."""
+
+    t: float
+    eta: np.ndarray
+    nu: np.ndarray
+    std: np.ndarray
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles to [-pi, pi), rad."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+class Plant:
+    """True plant: state x = [eta, nu, applied actuators], sim time t_k = k h.
+
+    At every step k the environment gives the true parameters of t_k; `step` integrates them with
+    RK4 from t_k to t_k+1 holding the command.
+    """
+
+    def __init__(self, scenario: Scenario, vehicle: Vehicle | None = None) -> None:
+        self.scenario = scenario
+        self.vehicle = vehicle or scenario.load_vehicle()
+        self.nominal_params = model.plant_params(self.vehicle)
+        self.environment = Environment(scenario, self.vehicle)
+        self.step_s = scenario.step_s
+        self.k = 0
+        start = scenario.initial_state
+        trim = level_flight_trim(self.nominal_params, start.speed_m_s)
+        self.trim = trim
+        self.x = trim.state(np.asarray(start.position_ned_m, dtype=float),
+                            math.radians(start.heading_deg))
+        self._sample = self.environment.sample(self.t)
+
+    @property
+    def t(self) -> float:
+        """Sim time of the current state, s."""
+        return self.k * self.step_s
+
+    @property
+    def params(self) -> np.void:
+        """True plant parameters at the current step (wind included)."""
+        return self._sample.params
+
+    def step(self, command: np.ndarray) -> None:
+        """Integrate one step with actuator command u (N, rad; clipped and lagged by the plant)."""
+        x = model.rk4_step(self.t, self.x, command, self.step_s, self._sample.params)
+        if not np.all(np.isfinite(x)) or abs(x[4]) > MAX_PITCH_RAD:
+            raise PlantDivergedError(
+                f'the plant diverged at t = {self.t + self.step_s:.3f} s: pitch '
+                f'{math.degrees(x[4]):.1f} deg (limit {math.degrees(MAX_PITCH_RAD):.0f}), '
+                f'state {np.array2string(x[:12], precision=3)}')
+        x[3:6] = wrap_angle(x[3:6])
+        self.x = x
+        self.k += 1
+        self._sample = self.environment.sample(self.t)
+
+    def true_odometry(self) -> Odometry:
+        """Noise-free state at the current step."""
+        return Odometry(self.t, self.x[:6].copy(), self.x[6:12].copy(), np.zeros(12))
+
+    def measured_odometry(self) -> Odometry:
+        """State as an off-the-shelf navigation filter reports it: true plus seeded white noise."""
+        std = self._sample.noise_std
+        noise = self.environment.noise_rng.standard_normal(12) * std
+        eta = self.x[:6] + noise[:6]
+        eta[3:] = wrap_angle(eta[3:])
+        return Odometry(self.t, eta, self.x[6:12] + noise[6:], std.copy())
+
+    def applied_actuators(self) -> np.ndarray:
+        """Actuator positions the plant applies now (after limits and lags), N and rad."""
+        return self.x[12:].copy()
+
+    def true_lumped_uncertainty(self) -> np.ndarray:
+        """What the nominal model misses at the current state, N and N m, body FRD."""
+        return model.true_lumped_uncertainty(self.x, self._sample.params, self.nominal_params)
