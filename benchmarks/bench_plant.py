@@ -1,0 +1,76 @@
+"""Cost of one plant step at the default step: RK4 alone, and the scenario plant around it.
+
+Writes benchmarks/results/plant.json. Run: .venv/bin/python benchmarks/bench_plant.py
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+
+from airship_sim import model
+from airship_sim.plant import Plant
+from airship_sim.scenario import load_scenario
+
+RESULTS = Path(__file__).parent / 'results' / 'plant.json'
+
+
+def best_of(repeats: int, run: Callable[[], None]) -> float:
+    """Fastest of `repeats` timings of `run()`, s (the machine is noisy; the minimum is stable)."""
+    timings = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        timings.append(time.perf_counter() - start)
+    return min(timings)
+
+
+def main() -> None:
+    scenario = load_scenario('paper')
+    plant = Plant(scenario)
+    x, command, params = plant.x.copy(), plant.trim.actuators, plant.nominal_params
+    model.rk4_step(0.0, x, command, scenario.step_s, params)   # compile or load the cache
+    steps = 20_000
+
+    def rk4_only() -> None:
+        state = x
+        for k in range(steps):
+            state = model.rk4_step(k * 0.002, state, command, 0.002, params)
+
+    def rhs_only() -> None:
+        for _ in range(steps):
+            model.plant_rhs(0.0, x, command, params)
+
+    def plant_steps(start_s: float) -> Callable[[], None]:
+        def run() -> None:
+            local = Plant(scenario)
+            local.k = round(start_s / scenario.step_s)
+            for _ in range(steps):
+                local.step(command)
+        return run
+
+    rk4_s = best_of(5, rk4_only) / steps
+    rhs_s = best_of(5, rhs_only) / steps
+    quiet_s = best_of(3, plant_steps(0.0)) / steps
+    windowed_s = best_of(3, plant_steps(120.0)) / steps
+    figures = {
+        'machine': {'python': platform.python_version(), 'processor': platform.machine()},
+        'step_s': scenario.step_s,
+        'rk4_step_us': rk4_s * 1e6,
+        'rhs_evaluation_us': rhs_s * 1e6,
+        'plant_step_quiet_us': quiet_s * 1e6,
+        'plant_step_in_wind_window_us': windowed_s * 1e6,
+        'rk4_real_time_factor': scenario.step_s / rk4_s,
+        'target_rk4_step_us': 100.0,
+    }
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(json.dumps(figures, indent=2) + '\n')
+    print(json.dumps(figures, indent=2))
+
+
+if __name__ == '__main__':
+    main()
