@@ -13,3 +13,10 @@ PY
     .venv/bin/python -m pip install --quiet --upgrade pip
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+# numba's on-disk cache checks only a function's own file, not the jitted functions it calls:
+# drop every cache when any source changed, so no stale inlined model survives an update.
+sources=$(find src -name '*.py' -print0 | sort -z | xargs -0 cat | sha256sum | cut -d' ' -f1)
+if [ "$(cat .venv/.numba-sources 2>/dev/null)" != "$sources" ]; then
+    find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+    echo "$sources" > .venv/.numba-sources
+fi

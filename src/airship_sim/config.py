@@ -124,3 +124,28 @@ def validate(cls: type[T], data: Any, source: str) -> T:
 def load(cls: type[T], path: Path) -> T:
     """Read and validate one YAML file into `cls`."""
     return validate(cls, read_yaml(path), str(path))
+
+
+def _ros_parameters(path: Path, node: str) -> dict[str, Any]:
+    """The `ros__parameters` of `node` (or of the `/**` wildcard) in a ROS 2 parameter file."""
+    data = read_yaml(path)
+    if not isinstance(data, Mapping):
+        raise ConfigError(f'{path}: a ROS parameter file maps node names to ros__parameters')
+    section = data.get(node, data.get(f'/{node}', data.get('/**')))
+    if not isinstance(section, Mapping) or 'ros__parameters' not in section:
+        raise ConfigError(f'{path}: no `{node}: ros__parameters:` section (nodes in the file: '
+                          f'{", ".join(map(str, data))})')
+    return dict(section['ros__parameters'] or {})
+
+
+def load_ros_parameters(cls: type[T], defaults: Path, node: str, path: Path | None = None,
+                        **overrides: Any) -> T:
+    """Validate a node's parameters into `cls`: the packaged `defaults` file, then the user's
+    file `path` (only the parameters it sets), then `overrides`."""
+    parameters = _ros_parameters(defaults, node)
+    source = str(defaults)
+    if path is not None:
+        parameters.update(_ros_parameters(path, node))
+        source = str(path)
+    parameters.update(overrides)
+    return validate(cls, parameters, f'{source} ({node})')

@@ -108,6 +108,16 @@ def plant_params(
 
 
 @njit(cache=True)
+def mat_vec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """a @ x for small matrices as a plain loop (numba sends `@` to BLAS: about 1 us a call)."""
+    out = np.zeros(a.shape[0])
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            out[i] += a[i, j] * x[j]
+    return out
+
+
+@njit(cache=True)
 def rotation_body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
     """R = Rz(psi) Ry(theta) Rx(phi): body FRD -> earth NED."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -147,9 +157,39 @@ def kinematics_matrix(eta: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
+def kinematics_matrix_rate(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """J_dot(eta, nu) = dJ/dt along the motion: blockdiag(R S(w), dT/dphi phi_dot + dT/dtheta
+    theta_dot), with w the body rates and the Euler rates from T(eta) w."""
+    phi, theta = eta[3], eta[4]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st, tt = math.cos(theta), math.sin(theta), math.tan(theta)
+    w = nu[3:]
+    phi_dot = w[0] + sf * tt * w[1] + cf * tt * w[2]
+    theta_dot = cf * w[1] - sf * w[2]
+    rate = np.zeros((6, 6))
+    rate[:3, :3] = rotation_body_to_ned(phi, theta, eta[5]) @ np.array(
+        [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    sec2 = 1.0 / (ct * ct)
+    rate[3, 4] = cf * tt * phi_dot + sf * sec2 * theta_dot
+    rate[3, 5] = -sf * tt * phi_dot + cf * sec2 * theta_dot
+    rate[4, 4] = -sf * phi_dot
+    rate[4, 5] = -cf * phi_dot
+    rate[5, 4] = cf / ct * phi_dot + sf * st * sec2 * theta_dot
+    rate[5, 5] = -sf / ct * phi_dot + cf * st * sec2 * theta_dot
+    return rate
+
+
+@njit(cache=True)
 def kinematics(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
     """eta_dot = J(eta) nu: NED position rate (m/s) and Euler angle rates (rad/s)."""
-    return kinematics_matrix(eta) @ nu
+    return mat_vec(kinematics_matrix(eta), nu)
+
+
+@njit(cache=True)
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors (numba's np.cross is about 10x slower on these)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 @njit(cache=True)
@@ -169,12 +209,14 @@ def coriolis_centrifugal(nu: np.ndarray, params: np.void) -> np.ndarray:
         (p.Jy + p.a55) * w[1],
         (p.Jz + p.a66) * w[2] - p.Jxz * w[0],
     ])
-    w_x_v = np.cross(w, v)
-    force = -np.cross(w, m_t_v) - p.m * np.cross(w, np.cross(w, p.r_G))
-    torque = -np.cross(w, j_t_w) - p.m * np.cross(p.r_G, w_x_v)
+    momentum = cross(w, m_t_v)
+    centripetal = cross(w, cross(w, p.r_G))
+    spin = cross(w, j_t_w)
+    transport = cross(p.r_G, cross(w, v))
     out = np.empty(6)
-    out[:3] = force
-    out[3:] = torque
+    for i in range(3):
+        out[i] = -momentum[i] - p.m * centripetal[i]
+        out[3 + i] = -spin[i] - p.m * transport[i]
     return out
 
 
@@ -186,9 +228,11 @@ def aerostatics(eta: np.ndarray, params: np.void) -> np.ndarray:
     phi, theta = eta[3], eta[4]
     g_b = np.array([-math.sin(theta), math.sin(phi) * math.cos(theta),
                     math.cos(phi) * math.cos(theta)])
+    moment = cross(p.r_G, g_b)
     out = np.empty(6)
-    out[:3] = (p.W - p.B) * g_b
-    out[3:] = p.W * np.cross(p.r_G, g_b)
+    for i in range(3):
+        out[i] = (p.W - p.B) * g_b[i]
+        out[3 + i] = p.W * moment[i]
     return out
 
 
@@ -197,7 +241,7 @@ def air_relative_velocity(eta: np.ndarray, nu: np.ndarray, wind_ned: np.ndarray)
     """nu_r = nu - [R^T v_wind; 0]: body velocity relative to the air (m/s, rad/s, body FRD)."""
     rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
     nu_r = nu.copy()
-    nu_r[:3] -= rot.T @ wind_ned
+    nu_r[:3] -= mat_vec(rot.T, wind_ned)
     return nu_r
 
 
@@ -272,8 +316,11 @@ def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray,
                       params: np.void) -> np.ndarray:
     """F_d(nu) + A(nu_r, delta) + G(eta) + P(u): the right-hand side of M nu_dot, body FRD."""
     nu_r = air_relative_velocity(eta, nu, params.wind_ned)
-    return (coriolis_centrifugal(nu, params) + aerodynamics(nu_r, u, params)
-            + aerostatics(eta, params) + propulsion(u, params))
+    out = coriolis_centrifugal(nu, params)
+    out += aerodynamics(nu_r, u, params)
+    out += aerostatics(eta, params)
+    out += propulsion(u, params)
+    return out
 
 
 @njit(cache=True)
@@ -281,7 +328,7 @@ def dynamics(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
              lumped_uncertainty: np.ndarray) -> np.ndarray:
     """nu_dot = M^-1 (F_d + A + G + P(u) + d), body FRD (m/s^2, rad/s^2); d is the lumped
     uncertainty (N, N m), zero for the true plant, estimated by the observer."""
-    return params.M_inv @ (generalized_force(eta, nu, u, params) + lumped_uncertainty)
+    return mat_vec(params.M_inv, generalized_force(eta, nu, u, params) + lumped_uncertainty)
 
 
 @njit(cache=True)
@@ -289,6 +336,15 @@ def actuator_rate(u_applied: np.ndarray, u_command: np.ndarray, params: np.void)
     """First-order lag towards the command clipped to [u_min, u_max]: (sat(u_c) - u) / tau."""
     target = np.minimum(np.maximum(u_command, params.u_min), params.u_max)
     return (target - u_applied) / params.u_tau
+
+
+@njit(cache=True)
+def actuator_lag_exact(u_applied: np.ndarray, u_command: np.ndarray, dt: float,
+                       params: np.void) -> np.ndarray:
+    """Exact solution of the actuator lag over dt seconds with the command held: stable for any
+    dt, as needed by an observer fed at telemetry rates."""
+    target = np.minimum(np.maximum(u_command, params.u_min), params.u_max)
+    return target + (u_applied - target) * np.exp(-dt / params.u_tau)
 
 
 @njit(cache=True)
@@ -324,4 +380,5 @@ def true_lumped_uncertainty(x: np.ndarray, true_params: np.void,
     nu = x[6:12]
     applied = x[12:]
     nu_dot_true = dynamics(eta, nu, applied, true_params, np.zeros(6))
-    return nominal_params.M @ nu_dot_true - generalized_force(eta, nu, applied, nominal_params)
+    return (mat_vec(nominal_params.M, nu_dot_true)
+            - generalized_force(eta, nu, applied, nominal_params))
