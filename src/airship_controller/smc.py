@@ -1,0 +1,200 @@
+"""Sliding mode trajectory-tracking control: SMC, and USMC fed with the UKF's lumped uncertainty.
+
+Tracking error e = eta - eta_d (angles wrapped), sliding surface s = e_dot + Lambda e, and
+    tau = M J^-1 (eta_dd_d - J_dot nu - Lambda e_dot - K sw(s / Phi)) - (F_d + A_0 + G) - d_hat
+with the nominal model (A_0: aerodynamics with the surfaces neutral; the surfaces are allocated)
+and d_hat = 0 for the SMC. USMC uses the same gains: that is the paper's comparison. The USMC
+passes the UKF's estimate through a first-order low-pass (`estimate_filter_s`): a UKF quick
+enough to keep its state estimate unbiased under a changing d jitters from step to step, and
+that jitter would otherwise go straight into the thrust.
+The vehicle cannot make a pure side force, so the lateral position is tracked through the yaw
+reference: psi_d = psi_path - atan(e_ct / lookahead), e_ct the cross-track error (m, > 0 right of
+the path). The lateral lumped uncertainty d_Y, which no actuator can cancel, is cancelled by
+sideslip instead (USMC only): psi_d -= d_Y / (q |CY_beta|), CY_beta = 2 (CY1 + CY2) the hull and
+fin side-force slope. In a steady crosswind w this is the crab angle w / V, because the nominal
+model's d_Y = q CY_beta w / V does not depend on the heading. Desired roll and pitch are zero.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+from pydantic.dataclasses import dataclass as file_dataclass
+
+from airship_controller.allocation import (actuators_from_virtual, allocate_virtual,
+                                           control_effectiveness)
+from airship_controller.trajectory import Reference
+from airship_sim import model
+from airship_sim.config import FILE_CONFIG, Real, load_ros_parameters
+from airship_sim.vehicle import Vehicle
+
+PositiveVector = tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
+                       Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
+                       Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]]
+SWITCHING_FUNCTIONS = ('sign', 'sat', 'tanh')
+
+
+@file_dataclass(frozen=True, config=FILE_CONFIG)
+class ControllerConfig:
+    """Gains and allocation of the sliding mode controller; vectors are per DOF
+    [x, y, z, phi, theta, psi] (SI: m, rad) or per virtual input [Fx, Fz, de, da, dr, Tt]."""
+
+    kind: Literal['smc', 'usmc']
+    switching: Literal['sign', 'sat', 'tanh']
+    surface_slope: PositiveVector  # Lambda, 1/s
+    switching_gain: PositiveVector  # K, m/s^2 and rad/s^2
+    boundary_layer: PositiveVector  # Phi, m/s and rad/s
+    cross_track_lookahead_m: Annotated[Real, Field(gt=0)]
+    tau_weights: PositiveVector  # X, Y, Z (1/N), L, M, N (1/N m)
+    input_weights: PositiveVector  # on v / half range
+    aileron_share: Annotated[Real, Field(gt=0, lt=1)]  # of the elevator travel
+    max_crab_deg: Annotated[Real, Field(ge=0, le=60)]  # sideslip feedforward limit
+    estimate_filter_s: Annotated[Real, Field(ge=0, le=10)]  # low-pass on d_hat, s (USMC)
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One control step: actuator command u (N, rad), requested generalized force tau (body FRD,
+    N, N m), sliding surface s and tracking error e (per DOF, SI), the reference used (yaw with
+    the cross-track term) and which actuators sit at a limit."""
+
+    command: np.ndarray
+    wrench: np.ndarray
+    sliding_surface: np.ndarray
+    tracking_error: np.ndarray
+    eta_d: np.ndarray
+    saturated: np.ndarray
+
+
+@njit(cache=True)
+def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot_d: np.ndarray,
+                     eta_ddot_d: np.ndarray, surface_slope: np.ndarray, switching_gain: np.ndarray,
+                     boundary_layer: np.ndarray, switching: int, lumped_uncertainty: np.ndarray,
+                     params: np.void) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(tau, s, e) of the sliding mode law (module docstring); switching 0 sign, 1 sat, 2 tanh."""
+    jac = model.kinematics_matrix(eta)
+    e = eta - eta_d
+    for i in range(3, 6):
+        e[i] = (e[i] + math.pi) % (2.0 * math.pi) - math.pi
+    e_dot = model.mat_vec(jac, nu) - eta_dot_d
+    s = e_dot + surface_slope * e
+    ratio = s / boundary_layer
+    if switching == 0:
+        reaching = np.sign(ratio)
+    elif switching == 1:
+        reaching = np.minimum(1.0, np.maximum(-1.0, ratio))
+    else:
+        reaching = np.tanh(ratio)
+    eta_ddot_cmd = eta_ddot_d - surface_slope * e_dot - switching_gain * reaching
+    nu_dot_cmd = np.linalg.solve(jac, eta_ddot_cmd - model.mat_vec(model.kinematics_matrix_rate(eta, nu), nu))
+    known = (model.coriolis_centrifugal(nu, params) + model.aerodynamics(nu, np.zeros(6), params)
+             + model.aerostatics(eta, params))
+    tau = model.mat_vec(params.M, nu_dot_cmd) - known - lumped_uncertainty
+    return tau, s, e
+
+
+def crab_angle(side_uncertainty_N: float, airspeed_m_s: float, params: np.void,
+               limit_rad: float) -> float:
+    """Heading offset (rad, > 0 nose right) whose sideslip cancels a lateral lumped uncertainty
+    d_Y (N, body FRD): -d_Y / (q |CY_beta|), limited to +-limit_rad; zero without airspeed."""
+    qbar = 0.5 * params['rho'] * airspeed_m_s**2
+    slope = abs(2.0 * (params['CY1'] + params['CY2'])) * qbar
+    if slope < 1e-6:
+        return 0.0
+    return float(np.clip(-side_uncertainty_N / slope, -limit_rad, limit_rad))
+
+
+def heading_reference(reference: Reference, eta: np.ndarray, eta_dot: np.ndarray,
+                      lookahead_m: float) -> tuple[float, float]:
+    """Yaw reference with the cross-track term, and its rate: (psi_d, psi_dot_d), rad, rad/s."""
+    psi_path, psi_dot_path = reference.eta[5], reference.eta_dot[5]
+    c, s = math.cos(psi_path), math.sin(psi_path)
+    dx, dy = eta[0] - reference.eta[0], eta[1] - reference.eta[1]
+    dx_dot, dy_dot = eta_dot[0] - reference.eta_dot[0], eta_dot[1] - reference.eta_dot[1]
+    cross_track = -s * dx + c * dy
+    cross_track_rate = -s * dx_dot + c * dy_dot - psi_dot_path * (c * dx + s * dy)
+    ratio = cross_track / lookahead_m
+    psi_d = psi_path - math.atan(ratio)
+    psi_dot_d = psi_dot_path - cross_track_rate / lookahead_m / (1.0 + ratio * ratio)
+    return psi_d, psi_dot_d
+
+
+class SlidingModeController:
+    """SMC or USMC (`config.kind`) on the nominal model of `vehicle`."""
+
+    def __init__(self, vehicle: Vehicle, config: ControllerConfig) -> None:
+        self.config = config
+        self.params = model.plant_params(vehicle)
+        self._use_estimate = config.kind == 'usmc'
+        self._switching = SWITCHING_FUNCTIONS.index(config.switching)
+        self._slope = np.array(config.surface_slope)
+        self._gain = np.array(config.switching_gain)
+        self._layer = np.array(config.boundary_layer)
+        self._tau_weights = np.array(config.tau_weights)
+        self._input_weights = np.array(config.input_weights)
+        u_min, u_max = vehicle.u_min, vehicle.u_max
+        surface = min(-u_min[2], u_max[2], -u_min[3], u_max[3])
+        aileron = config.aileron_share * surface
+        thrust = u_max[0]
+        self._thrust_max = thrust
+        self._v_min = np.array([0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]])
+        self._v_max = np.array([thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]])
+        self._u_min, self._u_max = u_min, u_max
+        self._max_crab = math.radians(config.max_crab_deg)
+        self._estimate: np.ndarray | None = None
+        self._estimate_t: float | None = None
+
+    def filtered_estimate(self, t: float, lumped_uncertainty: np.ndarray) -> np.ndarray:
+        """The USMC's low-passed lumped uncertainty at time t (s); zeros for the SMC."""
+        if not self._use_estimate:
+            return np.zeros(6)
+        if self._estimate is None or self._estimate_t is None or self.config.estimate_filter_s == 0:
+            self._estimate = np.array(lumped_uncertainty, dtype=float)
+        else:
+            dt = max(t - self._estimate_t, 0.0)
+            gain = 1.0 - math.exp(-dt / self.config.estimate_filter_s)
+            self._estimate = self._estimate + gain * (lumped_uncertainty - self._estimate)
+        self._estimate_t = t
+        return self._estimate
+
+    def command(self, t: float, eta: np.ndarray, nu: np.ndarray, reference: Reference,
+                lumped_uncertainty: np.ndarray) -> ControlOutput:
+        """Actuator command at time t (s, the odometry stamp) for the estimated state (eta NED,
+        nu body FRD) and the reference; `lumped_uncertainty` (N, N m, body FRD) is used by the
+        USMC only."""
+        jac = model.kinematics_matrix(eta)
+        eta_dot = jac @ nu
+        psi_d, psi_dot_d = heading_reference(reference, eta, eta_dot,
+                                             self.config.cross_track_lookahead_m)
+        estimate = self.filtered_estimate(t, lumped_uncertainty)
+        airspeed = float(np.linalg.norm(nu[:3]))
+        psi_d += crab_angle(estimate[1], airspeed, self.params, self._max_crab)
+        eta_d = reference.eta.copy()
+        eta_d[5] = psi_d
+        eta_dot_d = reference.eta_dot.copy()
+        eta_dot_d[5] = psi_dot_d
+        tau, surface, error = sliding_mode_law(
+            eta, nu, eta_d, eta_dot_d, reference.eta_ddot, self._slope, self._gain, self._layer,
+            self._switching, estimate, self.params)
+        virtual = allocate_virtual(tau, control_effectiveness(airspeed, self.params),
+                                   self._tau_weights, self._input_weights, self._v_min, self._v_max)
+        command = actuators_from_virtual(virtual, self._thrust_max)
+        command = np.clip(command, self._u_min, self._u_max)
+        saturated = (command <= self._u_min + 1e-9) | (command >= self._u_max - 1e-9)
+        saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation
+        return ControlOutput(command, tau, surface, error, eta_d, saturated)
+
+
+def load_controller_config(path: str | Path | None = None, **overrides: Any) -> ControllerConfig:
+    """The controller node's parameters: the packaged file, then the user's ROS parameter file
+    `path` (only what it sets), then `overrides`."""
+    defaults = Path(str(resources.files('airship_controller') / 'params' / 'controller.yaml'))
+    return load_ros_parameters(ControllerConfig, defaults, 'controller', Path(path) if path else None,
+                               **overrides)
