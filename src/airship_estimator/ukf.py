@@ -1,0 +1,322 @@
+"""Unscented Kalman filter on the lumped uncertainty (model.md, "Observer").
+
+State x = [eta (6), nu (6), d (6)]: pose (NED, ZYX Euler), body velocities (FRD) and the lumped
+uncertainty d (N, N m, body FRD), modelled constant (d_dot = 0). Process model: explicit Euler at
+the step dt with the nominal model, nu_dot = M^-1 (F_d + A + G + P(u) + d), u the applied
+actuators (the observer runs the nominal actuator lag on the commands it is sent). Measurement:
+eta and nu, linear. Angle residuals are wrapped; P is kept symmetric; a failed Cholesky resets P
+to P0 around the current mean and is counted, never raised.
+
+`LumpedUncertaintyUKF` subclasses filterpy's `UnscentedKalmanFilter` so that the 37 sigma points
+go through the process model in one jitted call and the unscented transform is vectorised;
+filterpy supplies the sigma points, weights and filter state. The measurement is linear, h(x) = H x with H = [I 0], so the
+unscented transform of the sigma points gives exactly z_pred = H x and S = H P H^T + R, and the
+update is the Kalman one. The stock filter with the per-point functions of this module gives the
+same numbers to rounding (tested).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import scipy.linalg
+from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
+from numba import njit
+from pydantic import Field
+from pydantic.dataclasses import dataclass as file_dataclass
+
+from airship_sim import model
+from airship_sim.config import FILE_CONFIG, Real, load_ros_parameters
+from airship_sim.vehicle import Vehicle
+
+STATE_SIZE = 18
+MEASUREMENT_SIZE = 12
+ANGLES = slice(3, 6)
+
+NonNegative = Annotated[Real, Field(ge=0)]
+Triple = tuple[NonNegative, NonNegative, NonNegative]
+
+
+@file_dataclass(frozen=True, config=FILE_CONFIG)
+class ObserverConfig:
+    """Tuning of the UKF. Standard deviations per block of three axes; process noise is per
+    step of `nominal_step_s` and scales with the actual step."""
+
+    alpha: Annotated[Real, Field(gt=0, le=1)]
+    beta: Real
+    kappa: Real
+    nominal_step_s: Annotated[Real, Field(gt=0)]
+    # P0: measured states at the measurement noise, d at 10-20 % of the largest force.
+    initial_std_position_m: NonNegative
+    initial_std_attitude_rad: NonNegative
+    initial_std_velocity_m_s: NonNegative
+    initial_std_rate_rad_s: NonNegative
+    initial_std_force_N: NonNegative
+    initial_std_moment_N_m: NonNegative
+    # Q per nominal step: kinematics near exact, dynamics moderate, d from how fast it changes.
+    process_std_position_m: NonNegative
+    process_std_attitude_rad: NonNegative
+    process_std_velocity_m_s: NonNegative
+    process_std_rate_rad_s: NonNegative
+    process_std_force_N: NonNegative
+    process_std_moment_N_m: NonNegative
+    # R when the odometry carries no covariance (position m, attitude rad, velocity m/s, rate rad/s).
+    measurement_std: tuple[NonNegative, NonNegative, NonNegative, NonNegative]
+
+    def initial_covariance(self) -> np.ndarray:
+        """P0, diagonal."""
+        return np.diag(np.repeat([self.initial_std_position_m, self.initial_std_attitude_rad,
+                                  self.initial_std_velocity_m_s, self.initial_std_rate_rad_s,
+                                  self.initial_std_force_N, self.initial_std_moment_N_m], 3) ** 2)
+
+    def process_covariance(self, dt: float) -> np.ndarray:
+        """Q for a step of dt seconds, diagonal."""
+        per_step = np.repeat([self.process_std_position_m, self.process_std_attitude_rad,
+                              self.process_std_velocity_m_s, self.process_std_rate_rad_s,
+                              self.process_std_force_N, self.process_std_moment_N_m], 3) ** 2
+        return np.diag(per_step * (dt / self.nominal_step_s))
+
+    def default_measurement_std(self) -> np.ndarray:
+        """Per-axis standard deviation of [eta, nu] used when odometry has no covariance."""
+        return np.repeat(self.measurement_std, 3)
+
+
+@njit(cache=True)
+def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray,
+                        params: np.void) -> np.ndarray:
+    """Explicit Euler step of the observer's process model over dt seconds (d held)."""
+    eta = x[:6]
+    nu = x[6:12]
+    out = x.copy()
+    out[:6] += dt * model.kinematics(eta, nu)
+    out[6:12] += dt * model.dynamics(eta, nu, applied, params, x[12:])
+    return out
+
+
+@njit(cache=True)
+def observer_transition_batch(sigmas: np.ndarray, dt: float, applied: np.ndarray,
+                              params: np.void) -> np.ndarray:
+    """`observer_transition` for every row of `sigmas` in one call."""
+    out = np.empty_like(sigmas)
+    for i in range(sigmas.shape[0]):
+        out[i] = observer_transition(sigmas[i], dt, applied, params)
+    return out
+
+
+def wrap_angles(values: np.ndarray) -> np.ndarray:
+    """Wrap the Euler-angle columns (3:6 of the last axis) to [-pi, pi), rad, in place."""
+    values[..., ANGLES] = (values[..., ANGLES] + np.pi) % (2.0 * np.pi) - np.pi
+    return values
+
+
+def residual(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a - b with wrapped angle differences (state or measurement vectors, or rows of them)."""
+    return wrap_angles(np.subtract(a, b))
+
+
+def state_add(x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """x + dx with the angles wrapped."""
+    return wrap_angles(x + dx)
+
+
+def weighted_mean(sigmas: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Weighted mean of sigma points, angles averaged as wrapped offsets from the first point."""
+    centre = sigmas[0]
+    return state_add(centre, weights @ residual(sigmas, centre))
+
+
+def measure(x: np.ndarray) -> np.ndarray:
+    """h(x) = [eta, nu]: the linear measurement model."""
+    return x[:MEASUREMENT_SIZE]
+
+
+def unscented_transform(sigmas: np.ndarray, mean_weights: np.ndarray, cov_weights: np.ndarray,
+                        noise_cov: np.ndarray | None = None, mean_fn: Any = None,
+                        residual_fn: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """filterpy's unscented transform with the angle-aware mean and residual, vectorised."""
+    mean = weighted_mean(sigmas, mean_weights)
+    deviations = residual(sigmas, mean)
+    covariance = (deviations * cov_weights[:, None]).T @ deviations
+    if noise_cov is not None:
+        covariance += noise_cov
+    return mean, covariance
+
+
+def upper_cholesky(matrix: np.ndarray) -> np.ndarray:
+    """Upper factor U, U^T U = matrix, as filterpy's sigma points use it (numpy is faster here
+    than scipy's checked wrapper)."""
+    return np.linalg.cholesky(matrix).T
+
+
+class VectorisedSigmaPoints(MerweScaledSigmaPoints):
+    """Merwe scaled sigma points, x +- rows of sqrt((n + lambda) P), built in one expression."""
+
+    def sigma_points(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:  # noqa: N803 (filterpy)
+        lambda_ = self.alpha**2 * (self.n + self.kappa) - self.n
+        root = self.sqrt((lambda_ + self.n) * P)
+        return np.vstack([x, x + root, x - root])
+
+
+class LumpedUncertaintyUKF(UnscentedKalmanFilter):
+    """filterpy's UKF with the process model applied to all sigma points in one call."""
+
+    def __init__(self, dt: float, points: MerweScaledSigmaPoints, params: np.void) -> None:
+        super().__init__(STATE_SIZE, MEASUREMENT_SIZE, dt, hx=measure, fx=observer_transition,
+                         points=points, x_mean_fn=weighted_mean, z_mean_fn=weighted_mean,
+                         residual_x=residual, residual_z=residual, state_add=state_add)
+        self.params = params
+
+    def compute_process_sigmas(self, dt: float, fx: Any = None, **fx_args: Any) -> None:
+        sigmas = self.points_fn.sigma_points(self.x, self.P)
+        self.sigmas_f = observer_transition_batch(sigmas, dt, fx_args['applied'], self.params)
+
+    def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,  # noqa: N803
+                **fx_args: Any) -> None:
+        """filterpy's predict without re-drawing sigma points from the prior: the linear update
+        below does not use them."""
+        self.compute_process_sigmas(self._dt if dt is None else dt, fx, **fx_args)
+        self.x, self.P = (unscented_transform if UT is None else UT)(
+            self.sigmas_f, self.Wm, self.Wc, self.Q, self.x_mean, self.residual_x)
+        self.x_prior = self.x.copy()
+        self.P_prior = self.P.copy()
+
+    def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,  # noqa: N803
+               **hx_args: Any) -> None:
+        """Kalman update for the linear measurement of eta and nu (see the module docstring)."""
+        noise = self.R if R is None else R
+        covariance = self.P
+        self.S = covariance[:MEASUREMENT_SIZE, :MEASUREMENT_SIZE] + noise
+        self.SI = np.linalg.inv(self.S)
+        self.K = covariance[:, :MEASUREMENT_SIZE] @ self.SI
+        self.y = residual(z, self.x[:MEASUREMENT_SIZE])
+        self.x = state_add(self.x, self.K @ self.y)
+        self.P = covariance - self.K @ self.S @ self.K.T
+        self.z = np.array(z, copy=True)
+        self.x_post = self.x.copy()
+        self.P_post = self.P.copy()
+        self._log_likelihood = None
+        self._likelihood = None
+        self._mahalanobis = None
+
+
+def stock_ukf(dt: float, config: ObserverConfig, params: np.void) -> UnscentedKalmanFilter:
+    """The same filter built from stock filterpy (per-point loops), for comparison."""
+    points = MerweScaledSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa,
+                                    sqrt_method=scipy.linalg.cholesky)
+
+    def fx(x: np.ndarray, step: float, applied: np.ndarray) -> np.ndarray:
+        return observer_transition(x, step, applied, params)
+
+    return UnscentedKalmanFilter(STATE_SIZE, MEASUREMENT_SIZE, dt, hx=measure, fx=fx, points=points,
+                                 x_mean_fn=weighted_mean, z_mean_fn=weighted_mean,
+                                 residual_x=residual, residual_z=residual, state_add=state_add)
+
+
+@dataclass(frozen=True)
+class ObserverEstimate:
+    """The observer's output at time t (s): eta (NED), nu (body FRD), the lumped uncertainty d
+    (N, N m, body FRD), the covariance of [eta, nu] (12x12) and of d (6x6), the normalised
+    innovation squared of the last update and how many covariance resets happened so far."""
+
+    t: float
+    eta: np.ndarray
+    nu: np.ndarray
+    lumped_uncertainty: np.ndarray
+    state_covariance: np.ndarray
+    lumped_uncertainty_covariance: np.ndarray
+    innovation_nis: float
+    covariance_resets: int
+
+
+class LumpedUncertaintyObserver:
+    """The observer node's core: odometry and actuator commands in, estimates out.
+
+    `observe(t, eta, nu, std)` predicts from the previous odometry time with the actuators the
+    nominal lag model says were applied, then updates with the odometry. `command(u)` records the
+    command sent after that odometry; it acts from then on.
+    """
+
+    def __init__(self, vehicle: Vehicle, config: ObserverConfig, *, stock: bool = False) -> None:
+        self.config = config
+        self.params = model.plant_params(vehicle)
+        self._p0 = config.initial_covariance()
+        if stock:
+            self.filter = stock_ukf(config.nominal_step_s, config, self.params)
+        else:
+            points = VectorisedSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa,
+                                           sqrt_method=upper_cholesky)
+            self.filter = LumpedUncertaintyUKF(config.nominal_step_s, points, self.params)
+        self._t: float | None = None
+        self._applied: np.ndarray | None = None
+        self._command = np.zeros(6)
+        self.covariance_resets = 0
+        self._default_r = np.diag(config.default_measurement_std() ** 2)
+        self._q_step = -1.0
+        self._q = np.zeros((STATE_SIZE, STATE_SIZE))
+
+    def command(self, u: np.ndarray) -> None:
+        """Record the actuator command (N, rad) sent after the latest odometry."""
+        self._command = np.asarray(u, dtype=float).copy()
+        if self._applied is None:
+            self._applied = self._command.copy()
+
+    def observe(self, t: float, eta: np.ndarray, nu: np.ndarray,
+                std: np.ndarray | None = None) -> ObserverEstimate:
+        """Fuse one odometry sample at time t (s); `std` is its per-axis 1-sigma (zeros or None:
+        the configured default)."""
+        z = np.concatenate([eta, nu])
+        r = self._default_r if std is None or not np.any(std) else np.diag(np.maximum(std, 1e-9) ** 2)
+        ukf = self.filter
+        if self._t is None:
+            ukf.x = np.concatenate([z, np.zeros(6)])
+            ukf.P = self._p0.copy()
+        else:
+            dt = t - self._t
+            applied = self._applied if self._applied is not None else self._command
+            if dt != self._q_step:
+                self._q, self._q_step = self.config.process_covariance(dt), dt
+            ukf.Q = self._q
+            def mean_only() -> None:
+                ukf.x = observer_transition(ukf.x, dt, applied, self.params)
+
+            self._guarded(lambda: ukf.predict(dt=dt, applied=applied), mean_only)
+            self._applied = model.actuator_lag_exact(applied, self._command, dt, self.params)
+            self._guarded(lambda: ukf.update(z, R=r), lambda: None)
+        self._t = t
+        self._last_measurement = z
+        nis = float(ukf.y @ ukf.SI @ ukf.y)
+        return ObserverEstimate(t, ukf.x[:6].copy(), ukf.x[6:12].copy(), ukf.x[12:].copy(),
+                                ukf.P[:12, :12].copy(), ukf.P[12:, 12:].copy(), nis,
+                                self.covariance_resets)
+
+    def _guarded(self, step: Any, fallback: Any) -> None:
+        """Run a filter step; on a failed Cholesky reset P to P0 around the mean and retry; if that
+        fails too, run `fallback` (the mean alone) with P = P0. Counted, never raised."""
+        ukf = self.filter
+        try:
+            step()
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+            self.covariance_resets += 1
+            ukf.P = self._p0.copy()
+            try:
+                step()
+            except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+                fallback()
+                ukf.P = self._p0.copy()
+        ukf.P = 0.5 * (ukf.P + ukf.P.T)
+        if not np.all(np.isfinite(ukf.x)):
+            self.covariance_resets += 1
+            ukf.x = np.concatenate([self._last_measurement, np.zeros(6)])
+            ukf.P = self._p0.copy()
+
+
+def load_observer_config(path: str | Path | None = None, **overrides: Any) -> ObserverConfig:
+    """The observer node's parameters: the packaged file, then the user's ROS parameter file
+    `path` (only what it sets), then `overrides`."""
+    defaults = Path(str(resources.files('airship_estimator') / 'params' / 'observer.yaml'))
+    return load_ros_parameters(ObserverConfig, defaults, 'observer', Path(path) if path else None,
+                               **overrides)
