@@ -7,11 +7,23 @@ import sys
 import time
 from collections.abc import Sequence
 
-import numpy as np
+from pathlib import Path
 
+import numpy as np
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from airship_controller.smc import load_controller_config
+from airship_estimator.ukf import load_observer_config
+from airship_sil.loop import RunLog, run_closed_loop
+from airship_sil.metrics import metrics_document
+from airship_sil.rundir import default_run_directory, write_metrics, write_run_record
 from airship_sim.config import ConfigError
 from airship_sim.plant import Plant, PlantDivergedError
 from airship_sim.scenario import Scenario, load_scenario
+
+CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
 
 
 def _scenario_from(args: argparse.Namespace) -> Scenario:
@@ -47,6 +59,63 @@ def demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def summary_table(metrics: dict) -> Table:
+    """Per controller and window: horizontal error RMS / max (m); chattering and saturation."""
+    table = Table(title=f'{metrics["scenario"]}, seed {metrics["seed"]}: horizontal error RMS / max, m')
+    runs = metrics['controllers']
+    table.add_column('window')
+    for kind in runs:
+        table.add_column(kind.upper(), justify='right')
+    names = ['whole_run'] + [w['name'] for w in next(iter(runs.values()))['windows']]
+    for index, name in enumerate(names):
+        cells = []
+        for run in runs.values():
+            window = run['whole_run'] if index == 0 else run['windows'][index - 1]
+            error = window['horizontal_error_m']
+            cells.append(f'{error["rms"]:.2f} / {error["max"]:.2f}')
+        table.add_row(name, *cells)
+    table.add_row('chattering, 1/s', *(f'{run["chattering"]:.3f}' for run in runs.values()))
+    table.add_row('saturated fraction', *(f'{run["saturated_fraction"]:.3f}' for run in runs.values()))
+    table.add_row('real-time factor', *(f'{run["real_time_factor"]:.1f}x' for run in runs.values()))
+    return table
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fly the scenario closed loop for the chosen controllers; write the run directory."""
+    if not args.in_process:
+        raise ConfigError('the ROS 2 node graph is not part of this release yet; '
+                          'add --in-process to run the same cores in one process')
+    scenario = _scenario_from(args)
+    vehicle = scenario.load_vehicle()
+    out = Path(args.out) if args.out else default_run_directory(scenario)
+    observer_config = load_observer_config(args.observer_params)
+    controller_configs = {kind: load_controller_config(args.controller_params, kind=kind)
+                          for kind in CONTROLLERS[args.controller]}
+    parameters = {'observer': observer_config, **{f'controller_{kind}': config
+                                                  for kind, config in controller_configs.items()}}
+    write_run_record(out, scenario, parameters, sys.argv)
+    console = Console(stderr=True)
+    logs: dict[str, RunLog] = {}
+    columns = (TextColumn('{task.description}'), BarColumn(), TextColumn('{task.fields[status]}'),
+               TimeRemainingColumn())
+    with Progress(*columns, console=console, disable=args.quiet) as progress:
+        for kind, config in controller_configs.items():
+            task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
+            clock = time.perf_counter()
+
+            def report(t: float, task: int = task, clock: float = clock) -> None:
+                factor = t / max(time.perf_counter() - clock, 1e-9)
+                progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
+
+            logs[kind] = run_closed_loop(scenario, config, observer_config, report)
+            logs[kind].save(out / f'{kind}.npz')
+    metrics = metrics_document(scenario, logs, vehicle)
+    path = write_metrics(out, metrics)
+    Console().print(summary_table(metrics))
+    print(f'run directory: {out} (metrics: {path.name})')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='airship-sil', description=__doc__)
     commands = parser.add_subparsers(dest='command', required=True)
@@ -55,6 +124,18 @@ def build_parser() -> argparse.ArgumentParser:
     plant_demo.add_argument('--duration', type=float, help='override duration_s, s')
     plant_demo.add_argument('--seed', type=int, help='override the seed')
     plant_demo.set_defaults(handler=demo)
+    closed_loop = commands.add_parser('run', help='fly a scenario closed loop with SMC and/or USMC')
+    closed_loop.add_argument('--in-process', action='store_true',
+                             help='run the cores in this process (no ROS), as the graph would')
+    closed_loop.add_argument('--controller', choices=sorted(CONTROLLERS), default='both')
+    closed_loop.add_argument('--scenario', default='paper', help='packaged name or YAML path')
+    closed_loop.add_argument('--duration', type=float, help='override duration_s, s')
+    closed_loop.add_argument('--seed', type=int, help='override the seed')
+    closed_loop.add_argument('--out', help='run directory (default runs/<scenario>-<UTC time>)')
+    closed_loop.add_argument('--controller-params', help='ROS parameter file of the controller')
+    closed_loop.add_argument('--observer-params', help='ROS parameter file of the observer')
+    closed_loop.add_argument('--quiet', action='store_true', help='no progress display')
+    closed_loop.set_defaults(handler=run)
     return parser
 
 

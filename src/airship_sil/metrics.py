@@ -1,0 +1,119 @@
+"""Tracking, estimation and actuation metrics of a run, from its logged signals.
+
+One module for the in-process loop and (later) for bags: it takes a `RunLog`. Positions are the
+true ones against the path reference (NED, m); the heading error is against the path tangent.
+Windows: `initial` (0-30 s) and one per disturbance event, named as in the scenario. The
+lumped-uncertainty error of a window is taken after `SETTLING_S` from its start (the observer
+needs that long to follow a step); its peak is the true signal's largest magnitude in the window.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from airship_sil.loop import RunLog
+from airship_sim.scenario import Scenario
+from airship_sim.vehicle import ACTUATOR_NAMES, Vehicle
+
+INITIAL_WINDOW_S = (0.0, 30.0)
+SETTLING_S = 2.0
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(values**2))) if values.size else float('nan')
+
+
+def _max(values: np.ndarray) -> float:
+    return float(np.max(np.abs(values))) if values.size else float('nan')
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles to [-pi, pi), rad."""
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def tracking_errors(log: RunLog) -> dict[str, np.ndarray]:
+    """Per-step horizontal and vertical position error (m) and heading error (rad)."""
+    true_eta, reference = log['true_eta'], log['reference_eta']
+    return {
+        'horizontal': np.hypot(true_eta[:, 0] - reference[:, 0], true_eta[:, 1] - reference[:, 1]),
+        'vertical': true_eta[:, 2] - reference[:, 2],
+        'heading': wrap(true_eta[:, 5] - reference[:, 5]),
+    }
+
+
+def window_metrics(log: RunLog, name: str, start_s: float, end_s: float) -> dict[str, Any]:
+    """The WIN record of one time window [start_s, end_s)."""
+    t = log['t'][:, 0]
+    errors = tracking_errors(log)
+    inside = (t >= start_s) & (t < end_s)
+    settled = inside & (t >= start_s + SETTLING_S)
+    truth, estimate = log['true_lumped_uncertainty'], log['estimate_lumped_uncertainty']
+    estimation_error = estimate[settled] - truth[settled]
+    return {
+        'name': name,
+        'start_s': float(start_s),
+        'end_s': float(end_s),
+        'horizontal_error_m': {'rms': _rms(errors['horizontal'][inside]),
+                               'max': _max(errors['horizontal'][inside])},
+        'vertical_error_m': {'rms': _rms(errors['vertical'][inside]),
+                             'max': _max(errors['vertical'][inside])},
+        'heading_error_deg': {'rms': float(np.degrees(_rms(errors['heading'][inside]))),
+                              'max': float(np.degrees(_max(errors['heading'][inside])))},
+        'lumped_uncertainty_rmse': [_rms(estimation_error[:, i]) for i in range(6)],
+        'lumped_uncertainty_peak': [_max(truth[inside, i]) for i in range(6)],
+    }
+
+
+def chattering(log: RunLog, vehicle: Vehicle) -> tuple[float, dict[str, float]]:
+    """Total variation of the actuator commands per second: summed over the actuators with each
+    normalised by its full range (1/s), and per actuator in its own unit (N/s or rad/s)."""
+    command = log['command']
+    duration = max(float(log['t'][-1, 0] - log['t'][0, 0]), 1e-9)
+    variation = np.sum(np.abs(np.diff(command, axis=0)), axis=0) / duration
+    span = vehicle.u_max - vehicle.u_min
+    return float(np.sum(variation / span)), dict(zip(ACTUATOR_NAMES, map(float, variation)))
+
+
+def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, Any]:
+    """The RUN record: steps, timing, the whole run, the windows, effort, chattering."""
+    t = log['t'][:, 0]
+    duration = float(t[-1] + scenario.step_s) if len(t) else 0.0
+    windows = [window_metrics(log, 'initial', *INITIAL_WINDOW_S)]
+    windows += [window_metrics(log, event.name, event.start_s, min(event.end_s, duration))
+                for event in scenario.disturbances if event.start_s < duration]
+    errors = tracking_errors(log)
+    steps = len(t)
+    total_chattering, per_actuator = chattering(log, vehicle)
+    observation = {}
+    for name, t_point in log.observation_points.items():
+        if t_point < duration:
+            k = min(int(round(t_point / scenario.step_s)), steps - 1)
+            observation[name] = {'t_s': float(t_point),
+                                 'horizontal_error_m': float(errors['horizontal'][k]),
+                                 'vertical_error_m': float(abs(errors['vertical'][k]))}
+    return {
+        'steps': steps,
+        'wall_time_s': log.wall_time_s,
+        'real_time_factor': duration / log.wall_time_s if log.wall_time_s > 0 else float('inf'),
+        'whole_run': window_metrics(log, 'whole_run', 0.0, duration),
+        'windows': windows,
+        'observation_points': observation,
+        'chattering': total_chattering,
+        'chattering_per_actuator': per_actuator,
+        'saturated_fraction': float(np.mean(np.any(log['saturated'] > 0.5, axis=1))),
+        'saturated_fraction_per_actuator': dict(zip(
+            ACTUATOR_NAMES, map(float, np.mean(log['saturated'] > 0.5, axis=0)))),
+        'control_effort_rms': dict(zip(ACTUATOR_NAMES, map(float, np.sqrt(np.mean(log['command']**2, axis=0))))),
+        'thrust_impulse_N_s': float(np.sum(log['command'][:, 0]) * scenario.step_s),
+        'observer_covariance_resets': log.covariance_resets,
+    }
+
+
+def metrics_document(scenario: Scenario, runs: dict[str, RunLog], vehicle: Vehicle) -> dict[str, Any]:
+    """The metrics.json document: {"scenario", "seed", "controllers": {kind: RUN}}."""
+    return {'scenario': scenario.name, 'seed': scenario.seed,
+            'duration_s': scenario.duration_s, 'step_s': scenario.step_s,
+            'controllers': {kind: run_metrics(log, scenario, vehicle) for kind, log in runs.items()}}

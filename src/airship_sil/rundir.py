@@ -1,0 +1,72 @@
+"""The run directory: everything needed to know what was run and to run it again."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import platform
+import subprocess
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from airship_sim.scenario import Scenario
+
+
+def project_revision() -> str:
+    """`git describe` of the checkout this code runs from, or 'unknown' outside one."""
+    here = Path(__file__).resolve().parent
+    try:
+        result = subprocess.run(['git', 'describe', '--always', '--dirty', '--abbrev=12'],
+                                cwd=here, capture_output=True, text=True, timeout=10, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+    return result.stdout.strip() or 'unknown'
+
+
+def default_run_directory(scenario: Scenario, root: Path = Path('runs')) -> Path:
+    """runs/<scenario>-<UTC time> (the wall clock only names the folder)."""
+    stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+    return root / f'{scenario.name}-{stamp}'
+
+
+def _plain(value: Any) -> Any:
+    """Dataclasses, tuples and numpy scalars as plain YAML/JSON data."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (list, tuple)):
+        return [_plain(item) for item in value]
+    if isinstance(value, dict):
+        return {key: _plain(item) for key, item in value.items()}
+    return value.item() if hasattr(value, 'item') else value
+
+
+def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, Any],
+                     argv: list[str]) -> None:
+    """Write the resolved scenario, the nodes' resolved ROS parameters and run.json."""
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / 'scenario.yaml').write_text(yaml.safe_dump(_plain(scenario), sort_keys=False))
+    nodes = {node: {'ros__parameters': _plain(config)} for node, config in parameters.items()}
+    (directory / 'parameters.yaml').write_text(yaml.safe_dump(nodes, sort_keys=False))
+    record = {
+        'scenario': scenario.name,
+        'seed': scenario.seed,
+        'revision': project_revision(),
+        'command': argv,
+        'python': platform.python_version(),
+        'platform': platform.platform(),
+        'started_utc': datetime.now(timezone.utc).isoformat(timespec='seconds'),
+    }
+    (directory / 'run.json').write_text(json.dumps(record, indent=2) + '\n')
+
+
+def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
+    """Write metrics.json; its path."""
+    path = directory / 'metrics.json'
+    path.write_text(json.dumps(metrics, indent=2) + '\n')
+    return path
+
+
+__all__ = ['default_run_directory', 'project_revision', 'write_metrics', 'write_run_record']
