@@ -1,0 +1,56 @@
+"""Control allocation: reachable wrenches are produced, unreachable ones saturate in bounds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from airship_controller.allocation import (actuators_from_virtual, allocate_virtual,
+                                           control_effectiveness, produced_wrench)
+from airship_controller.smc import SlidingModeController, load_controller_config
+from airship_sim.vehicle import Vehicle
+
+
+def allocator(vehicle: Vehicle) -> SlidingModeController:
+    return SlidingModeController(vehicle, load_controller_config())
+
+
+def test_a_reachable_wrench_is_reproduced(vehicle: Vehicle) -> None:
+    controller = allocator(vehicle)
+    rng = np.random.default_rng(2)
+    effectiveness = control_effectiveness(5.0, controller.params)
+    for _ in range(50):
+        # Build the request from admissible inputs; drop the side force, which cannot be made alone.
+        v = rng.uniform(0.3 * controller._v_min, 0.3 * controller._v_max)
+        tau = effectiveness @ v
+        weights = np.array(controller.config.tau_weights)
+        solved = allocate_virtual(tau, effectiveness, weights, np.full(6, 1e-4),
+                                  controller._v_min, controller._v_max)
+        u = actuators_from_virtual(solved, vehicle.u_max[0])
+        np.testing.assert_allclose(produced_wrench(u, 5.0, controller.params)[[0, 2, 3, 4, 5]],
+                                   tau[[0, 2, 3, 4, 5]], atol=1e-3)
+
+
+def test_an_unreachable_wrench_saturates_within_the_limits(vehicle: Vehicle) -> None:
+    controller = allocator(vehicle)
+    effectiveness = control_effectiveness(5.0, controller.params)
+    tau = np.array([80.0, 0.0, -60.0, 40.0, 90.0, -70.0])
+    solved = allocate_virtual(tau, effectiveness, np.array(controller.config.tau_weights),
+                              np.array(controller.config.input_weights),
+                              controller._v_min, controller._v_max)
+    assert np.all(solved >= controller._v_min - 1e-12) and np.all(solved <= controller._v_max + 1e-12)
+    u = actuators_from_virtual(solved, vehicle.u_max[0])
+    assert np.all(u >= vehicle.u_min - 1e-12) and np.all(u <= vehicle.u_max + 1e-12)
+    assert u[0] == vehicle.u_max[0]                              # full thrust for 80 N forward
+    produced = produced_wrench(u, 5.0, controller.params)
+    assert np.all(np.sign(produced[[0, 2, 3, 4, 5]]) == np.sign(tau[[0, 2, 3, 4, 5]]))
+
+
+def test_near_hover_the_surfaces_stay_still(vehicle: Vehicle) -> None:
+    controller = allocator(vehicle)
+    effectiveness = control_effectiveness(0.0, controller.params)
+    tau = np.array([1.0, 0.5, -1.0, 0.2, 0.8, -0.6])
+    solved = allocate_virtual(tau, effectiveness, np.array(controller.config.tau_weights),
+                              np.array(controller.config.input_weights),
+                              controller._v_min, controller._v_max)
+    np.testing.assert_allclose(solved[2:5], 0.0, atol=1e-12)      # no authority: no deflection
+    assert solved[0] > 0.5 and solved[5] != 0.0                   # thrust and tail rotor act

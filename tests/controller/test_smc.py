@@ -1,0 +1,74 @@
+"""The sliding mode law: one code path for SMC and USMC, switching functions as options."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from airship_controller.smc import SlidingModeController, load_controller_config
+from airship_controller.trajectory import Reference
+from airship_sim.vehicle import Vehicle
+
+
+def state_and_reference(seed: int) -> tuple[np.ndarray, np.ndarray, Reference]:
+    rng = np.random.default_rng(seed)
+    eta = np.array([1.0, -0.5, -50.2, 0.02, -0.03, 0.1]) + rng.normal(0, 0.05, 6)
+    nu = np.array([5.0, 0.1, -0.05, 0.01, 0.0, 0.02]) + rng.normal(0, 0.02, 6)
+    reference = Reference(0.0, np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.05]),
+                          np.array([5.0, 0.2, 0.0, 0.0, 0.0, 0.01]), np.zeros(6))
+    return eta, nu, reference
+
+
+def test_usmc_without_an_estimate_is_the_smc(vehicle: Vehicle) -> None:
+    smc = SlidingModeController(vehicle, load_controller_config(kind='smc'))
+    usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
+    for seed in range(10):
+        eta, nu, reference = state_and_reference(seed)
+        a = smc.command(0.0, eta, nu, reference, np.ones(6))        # the SMC ignores it
+        b = usmc.command(0.0, eta, nu, reference, np.zeros(6))
+        np.testing.assert_array_equal(a.command, b.command)
+        np.testing.assert_array_equal(a.wrench, b.wrench)
+
+
+def test_usmc_subtracts_the_estimate_from_the_wrench(vehicle: Vehicle) -> None:
+    estimate = np.array([2.0, 0.0, -1.0, 0.3, 0.5, 0.0])            # no d_Y: same heading reference
+    smc = SlidingModeController(vehicle, load_controller_config(kind='smc'))
+    usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
+    eta, nu, reference = state_and_reference(3)
+    a = smc.command(0.0, eta, nu, reference, estimate)
+    b = usmc.command(0.0, eta, nu, reference, estimate)
+    np.testing.assert_allclose(a.wrench - b.wrench, estimate, atol=1e-12)
+
+
+def test_a_side_uncertainty_turns_the_usmc_heading_reference_into_the_wind(vehicle: Vehicle) -> None:
+    usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
+    eta, nu, reference = state_and_reference(4)
+    calm = SlidingModeController(vehicle, load_controller_config(kind='usmc')).command(
+        0.0, eta, nu, reference, np.zeros(6))
+    pushed_left = usmc.command(0.0, eta, nu, reference, np.array([0, -10.0, 0, 0, 0, 0]))
+    assert pushed_left.eta_d[5] > calm.eta_d[5] + 0.05              # crab to the right
+
+
+def vertical_wrench(controller: SlidingModeController, depth_error_m: float) -> float:
+    """Z of the wrench on the reference but for a depth error (no velocity error: s = Lambda e)."""
+    reference = Reference(0.0, np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0]),
+                          np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0]), np.zeros(6))
+    eta = reference.eta + np.array([0.0, 0.0, depth_error_m, 0.0, 0.0, 0.0])
+    nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return float(controller.command(0.0, eta, nu, reference, np.zeros(6)).wrench[2])
+
+
+@pytest.mark.parametrize('switching', ['sign', 'sat', 'tanh'])
+def test_far_from_the_surface_every_switching_function_saturates(vehicle: Vehicle,
+                                                                 switching: str) -> None:
+    controller = SlidingModeController(vehicle, load_controller_config(kind='smc', switching=switching))
+    assert vertical_wrench(controller, 20.0) == pytest.approx(vertical_wrench(controller, 40.0), rel=1e-5)
+
+
+def test_near_the_surface_sign_switches_the_full_gain_and_sat_does_not(vehicle: Vehicle) -> None:
+    def jump(switching: str) -> float:
+        controller = SlidingModeController(vehicle, load_controller_config(kind='smc', switching=switching))
+        return abs(vertical_wrench(controller, 0.01) - vertical_wrench(controller, -0.01))
+
+    assert jump('sign') > 50 * jump('sat')
+    assert jump('tanh') == pytest.approx(jump('sat'), rel=0.05)

@@ -1,0 +1,113 @@
+"""The lumped-uncertainty UKF: equal to stock filterpy, recovers d, keeps P positive definite."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from airship_estimator.ukf import (LumpedUncertaintyObserver, load_observer_config,
+                                   observer_transition)
+from airship_sim.plant import Plant
+from airship_sim.scenario import load_scenario
+from airship_sim.trim import level_flight_trim
+from airship_sim.vehicle import Vehicle
+
+STEP = 0.002
+
+
+def flight_data(steps: int, seed: int = 0) -> tuple[Plant, list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]]:
+    """Noisy odometry of the paper scenario flown open loop on a wavering command."""
+    plant = Plant(load_scenario('paper', seed=seed, duration_s=steps * STEP))
+    rng = np.random.default_rng(seed)
+    samples = []
+    command = plant.trim.actuators.copy()
+    for k in range(steps):
+        odometry = plant.measured_odometry()
+        if k % 250 == 0:
+            command = plant.trim.actuators + rng.normal(0, [0.3, 0.05, 0.03, 0.03, 0.05, 0.2])
+        samples.append((odometry.t, odometry.eta, odometry.nu, command.copy()))
+        plant.step(command)
+    return plant, samples
+
+
+@pytest.mark.parametrize('alpha', [0.3, 1.0])
+def test_subclass_equals_stock_filterpy_over_1000_steps(vehicle: Vehicle, alpha: float) -> None:
+    config = load_observer_config(alpha=alpha)
+    fast = LumpedUncertaintyObserver(vehicle, config)
+    stock = LumpedUncertaintyObserver(vehicle, config, stock=True)
+    _, samples = flight_data(1000)
+    largest = 0.0
+    for t, eta, nu, command in samples:
+        a = fast.observe(t, eta, nu)
+        b = stock.observe(t, eta, nu)
+        fast.command(command)
+        stock.command(command)
+        largest = max(largest, float(np.max(np.abs(a.lumped_uncertainty - b.lumped_uncertainty))),
+                      float(np.max(np.abs(fast.filter.P - stock.filter.P))),
+                      float(np.max(np.abs(a.eta - b.eta))), float(np.max(np.abs(a.nu - b.nu))))
+    assert largest < 1e-8
+    assert np.max(np.abs(fast.filter.P)) > 1e-6                  # a real, non-trivial filter ran
+
+
+def test_recovers_a_constant_lumped_uncertainty_step(vehicle: Vehicle) -> None:
+    observer = LumpedUncertaintyObserver(vehicle, load_observer_config())
+    params = observer.params
+    trim = level_flight_trim(params, 5.0)
+    x = np.concatenate([trim.state(np.array([0.0, 0.0, -50.0]), 0.0)[:12], np.zeros(6)])
+    step = np.array([3.0, -1.5, 2.0, 0.4, -0.8, 1.2])              # N and N m, from t = 1 s
+    rng = np.random.default_rng(5)
+    noise = np.repeat([0.05, 0.0035, 0.02, 0.0035], 3)
+    estimates = []
+    for k in range(int(6.0 / STEP)):
+        t = k * STEP
+        measured = x[:12] + rng.normal(0.0, noise)
+        estimates.append(observer.observe(t, measured[:6], measured[6:], noise).lumped_uncertainty)
+        observer.command(trim.actuators)
+        x[12:] = step if t >= 1.0 else 0.0
+        for _ in range(4):                                       # finer truth than the observer
+            x = observer_transition(x, STEP / 4, trim.actuators, params)
+    estimates = np.array(estimates)
+    quiet = estimates[int(0.3 / STEP):int(0.95 / STEP)]          # after the P0 transient
+    assert np.max(np.abs(quiet)) < 1.0
+    followed = estimates[int(1.5 / STEP):]                        # half a second after the step
+    np.testing.assert_allclose(followed.mean(axis=0), step, atol=0.15 * np.abs(step).max())
+    assert np.all(np.std(followed, axis=0) < 0.4)
+
+
+def test_covariance_stays_positive_definite_over_100k_steps(vehicle: Vehicle) -> None:
+    observer = LumpedUncertaintyObserver(vehicle, load_observer_config())
+    _, samples = flight_data(100_000, seed=1)
+    smallest = np.inf
+    for k, (t, eta, nu, command) in enumerate(samples):
+        observer.observe(t, eta, nu)
+        observer.command(command)
+        if k % 1000 == 0:
+            smallest = min(smallest, float(np.linalg.eigvalsh(observer.filter.P)[0]))
+    assert smallest > 0.0
+    assert observer.covariance_resets == 0
+    np.testing.assert_allclose(observer.filter.P, observer.filter.P.T, atol=0)
+
+
+def test_a_failed_cholesky_resets_the_covariance_and_is_counted(vehicle: Vehicle) -> None:
+    config = load_observer_config()
+    observer = LumpedUncertaintyObserver(vehicle, config)
+    observer.command(np.array([3.7, 0.0, 0.1, 0.1, 0.0, 0.0]))
+    eta = np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0])
+    nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    observer.observe(0.0, eta, nu)
+    observer.filter.P[0, 0] = -1.0                                # not positive definite
+    estimate = observer.observe(STEP, eta + [0.01, 0, 0, 0, 0, 0], nu)
+    assert estimate.covariance_resets == 1
+    assert np.linalg.eigvalsh(observer.filter.P)[0] > 0
+    np.testing.assert_allclose(estimate.eta[0], 0.01, atol=0.01)  # the mean was kept and updated
+
+
+def test_inconsistent_odometry_never_raises(vehicle: Vehicle) -> None:
+    observer = LumpedUncertaintyObserver(vehicle, load_observer_config(alpha=0.1))
+    observer.command(np.array([3.7, 0.0, 0.1, 0.1, 0.0, 0.0]))
+    eta = np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0])              # frozen position ...
+    nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])                 # ... while flying at 5 m/s
+    for k in range(3000):
+        estimate = observer.observe(k * STEP, eta, nu, np.full(12, 1e-3))
+    assert np.all(np.isfinite(estimate.lumped_uncertainty))
+    assert np.linalg.eigvalsh(observer.filter.P)[0] > 0
