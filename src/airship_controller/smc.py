@@ -100,30 +100,60 @@ def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot
     return tau, s, e
 
 
+@njit(cache=True)
 def crab_angle(side_uncertainty_N: float, airspeed_m_s: float, params: np.void,
                limit_rad: float) -> float:
     """Heading offset (rad, > 0 nose right) whose sideslip cancels a lateral lumped uncertainty
     d_Y (N, body FRD): -d_Y / (q |CY_beta|), limited to +-limit_rad; zero without airspeed."""
-    qbar = 0.5 * params['rho'] * airspeed_m_s**2
-    slope = abs(2.0 * (params['CY1'] + params['CY2'])) * qbar
+    qbar = 0.5 * params.rho * airspeed_m_s * airspeed_m_s
+    slope = abs(2.0 * (params.CY1 + params.CY2)) * qbar
     if slope < 1e-6:
         return 0.0
-    return float(np.clip(-side_uncertainty_N / slope, -limit_rad, limit_rad))
+    return min(limit_rad, max(-limit_rad, -side_uncertainty_N / slope))
 
 
-def heading_reference(reference: Reference, eta: np.ndarray, eta_dot: np.ndarray,
-                      lookahead_m: float) -> tuple[float, float]:
+@njit(cache=True)
+def heading_reference(reference_eta: np.ndarray, reference_eta_dot: np.ndarray, eta: np.ndarray,
+                      eta_dot: np.ndarray, lookahead_m: float) -> tuple[float, float]:
     """Yaw reference with the cross-track term, and its rate: (psi_d, psi_dot_d), rad, rad/s."""
-    psi_path, psi_dot_path = reference.eta[5], reference.eta_dot[5]
+    psi_path, psi_dot_path = reference_eta[5], reference_eta_dot[5]
     c, s = math.cos(psi_path), math.sin(psi_path)
-    dx, dy = eta[0] - reference.eta[0], eta[1] - reference.eta[1]
-    dx_dot, dy_dot = eta_dot[0] - reference.eta_dot[0], eta_dot[1] - reference.eta_dot[1]
+    dx, dy = eta[0] - reference_eta[0], eta[1] - reference_eta[1]
+    dx_dot, dy_dot = eta_dot[0] - reference_eta_dot[0], eta_dot[1] - reference_eta_dot[1]
     cross_track = -s * dx + c * dy
     cross_track_rate = -s * dx_dot + c * dy_dot - psi_dot_path * (c * dx + s * dy)
     ratio = cross_track / lookahead_m
     psi_d = psi_path - math.atan(ratio)
     psi_dot_d = psi_dot_path - cross_track_rate / lookahead_m / (1.0 + ratio * ratio)
     return psi_d, psi_dot_d
+
+
+@njit(cache=True)
+def control_step(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
+                 reference_eta_dot: np.ndarray, reference_eta_ddot: np.ndarray,
+                 estimate: np.ndarray, gains: np.ndarray, switching: int, lookahead_m: float,
+                 max_crab_rad: float, tau_weights: np.ndarray, input_weights: np.ndarray,
+                 v_min: np.ndarray, v_max: np.ndarray, params: np.void
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One control step: heading reference (cross-track and crab), sliding mode law, allocation.
+    `gains` rows are Lambda, K, Phi; `estimate` is zero for the SMC.
+    Returns (u clipped to the limits, tau, s, e, eta_d)."""
+    eta_dot = model.mat_vec(model.kinematics_matrix(eta), nu)
+    psi_d, psi_dot_d = heading_reference(reference_eta, reference_eta_dot, eta, eta_dot,
+                                         lookahead_m)
+    airspeed = math.sqrt(nu[0] * nu[0] + nu[1] * nu[1] + nu[2] * nu[2])
+    eta_d = reference_eta.copy()
+    eta_d[5] = psi_d + crab_angle(estimate[1], airspeed, params, max_crab_rad)
+    eta_dot_d = reference_eta_dot.copy()
+    eta_dot_d[5] = psi_dot_d
+    tau, surface, error = sliding_mode_law(eta, nu, eta_d, eta_dot_d, reference_eta_ddot,
+                                           gains[0], gains[1], gains[2], switching, estimate,
+                                           params)
+    virtual = allocate_virtual(tau, control_effectiveness(airspeed, params), tau_weights,
+                               input_weights, v_min, v_max)
+    command = actuators_from_virtual(virtual, params.u_max[0])
+    command = np.minimum(np.maximum(command, params.u_min), params.u_max)
+    return command, tau, surface, error, eta_d
 
 
 class SlidingModeController:
@@ -134,16 +164,13 @@ class SlidingModeController:
         self.params = model.plant_params(vehicle)
         self._use_estimate = config.kind == 'usmc'
         self._switching = SWITCHING_FUNCTIONS.index(config.switching)
-        self._slope = np.array(config.surface_slope)
-        self._gain = np.array(config.switching_gain)
-        self._layer = np.array(config.boundary_layer)
+        self._gains = np.array([config.surface_slope, config.switching_gain, config.boundary_layer])
         self._tau_weights = np.array(config.tau_weights)
         self._input_weights = np.array(config.input_weights)
         u_min, u_max = vehicle.u_min, vehicle.u_max
         surface = min(-u_min[2], u_max[2], -u_min[3], u_max[3])
         aileron = config.aileron_share * surface
         thrust = u_max[0]
-        self._thrust_max = thrust
         self._v_min = np.array([0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]])
         self._v_max = np.array([thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]])
         self._u_min, self._u_max = u_min, u_max
@@ -169,24 +196,11 @@ class SlidingModeController:
         """Actuator command at time t (s, the odometry stamp) for the estimated state (eta NED,
         nu body FRD) and the reference; `lumped_uncertainty` (N, N m, body FRD) is used by the
         USMC only."""
-        jac = model.kinematics_matrix(eta)
-        eta_dot = jac @ nu
-        psi_d, psi_dot_d = heading_reference(reference, eta, eta_dot,
-                                             self.config.cross_track_lookahead_m)
-        estimate = self.filtered_estimate(t, lumped_uncertainty)
-        airspeed = float(np.linalg.norm(nu[:3]))
-        psi_d += crab_angle(estimate[1], airspeed, self.params, self._max_crab)
-        eta_d = reference.eta.copy()
-        eta_d[5] = psi_d
-        eta_dot_d = reference.eta_dot.copy()
-        eta_dot_d[5] = psi_dot_d
-        tau, surface, error = sliding_mode_law(
-            eta, nu, eta_d, eta_dot_d, reference.eta_ddot, self._slope, self._gain, self._layer,
-            self._switching, estimate, self.params)
-        virtual = allocate_virtual(tau, control_effectiveness(airspeed, self.params),
-                                   self._tau_weights, self._input_weights, self._v_min, self._v_max)
-        command = actuators_from_virtual(virtual, self._thrust_max)
-        command = np.clip(command, self._u_min, self._u_max)
+        command, tau, surface, error, eta_d = control_step(
+            eta, nu, reference.eta, reference.eta_dot, reference.eta_ddot,
+            self.filtered_estimate(t, lumped_uncertainty), self._gains, self._switching,
+            self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
+            self._input_weights, self._v_min, self._v_max, self.params)
         saturated = (command <= self._u_min + 1e-9) | (command >= self._u_max - 1e-9)
         saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation
         return ControlOutput(command, tau, surface, error, eta_d, saturated)

@@ -59,14 +59,14 @@ class Segment:
         return (0.5 * self.peak_curvature * (1.0 - math.cos(omega * sigma)),
                 0.5 * self.peak_curvature * omega * math.sin(omega * sigma))
 
-    def displacement(self, sigma: float) -> np.ndarray:
+    def displacement(self, sigma: float) -> tuple[float, float]:
         """(forward, right) displacement after arc length sigma, in the segment's entry frame, m."""
         if not self.turn:
-            return np.array([sigma, 0.0])
+            return sigma, 0.0
         nodes = 0.5 * sigma * (_GAUSS_NODES + 1.0)
         headings = self.heading(nodes)
-        return 0.5 * sigma * np.array([_GAUSS_WEIGHTS @ np.cos(headings),
-                                       _GAUSS_WEIGHTS @ np.sin(headings)])
+        return (0.5 * sigma * float(_GAUSS_WEIGHTS @ np.cos(headings)),
+                0.5 * sigma * float(_GAUSS_WEIGHTS @ np.sin(headings)))
 
 
 def smooth_turn(turn: float, min_radius_m: float) -> Segment:
@@ -93,13 +93,13 @@ class Path2D:
             psi = headings[-1]
             positions.append(positions[-1] + forward * np.array([math.cos(psi), math.sin(psi)])
                              + right * np.array([-math.sin(psi), math.cos(psi)]))
-            headings.append(psi + segment.heading(segment.length_m))
-        self._positions = positions
+            headings.append(psi + float(segment.heading(segment.length_m)))
+        self._positions = [(float(p[0]), float(p[1])) for p in positions]
         self._headings = headings
 
     def closure_error_m(self) -> float:
         """Distance between the end and the start of a closed path, m (0 for a proper loop)."""
-        return float(np.linalg.norm(self._positions[-1] - self._positions[0]))
+        return math.dist(self._positions[-1], self._positions[0])
 
     def arc_length_of_turn_apexes(self) -> list[float]:
         """Arc length (m) of the apex of every turn in the first lap."""
@@ -115,27 +115,23 @@ class Path2D:
             s = min(s, self.length_m)
         index = min(int(np.searchsorted(self.starts_s, s, side='right')) - 1, len(self.segments) - 1)
         segment = self.segments[index]
-        sigma = s - self.starts_s[index]
+        sigma = s - float(self.starts_s[index])
         psi0 = self._headings[index]
+        c0, s0 = math.cos(psi0), math.sin(psi0)
         forward, right = segment.displacement(sigma)
-        position = (self._positions[index] + forward * np.array([math.cos(psi0), math.sin(psi0)])
-                    + right * np.array([-math.sin(psi0), math.cos(psi0)]))
+        north = self._positions[index][0] + forward * c0 - right * s0
+        east = self._positions[index][1] + forward * s0 + right * c0
         psi = psi0 + float(segment.heading(sigma))
         kappa, dkappa = segment.curvature(sigma)
         speed = self.speed_m_s if self.speed_m_s * t < self.length_m or self.closed else 0.0
-        tangent = np.array([math.cos(psi), math.sin(psi)])
-        normal = np.array([-math.sin(psi), math.cos(psi)])
+        c, s_ = math.cos(psi), math.sin(psi)
         height, climb, climb_rate = self.altitude(s)
-        eta = np.array([position[0], position[1], -height, 0.0, 0.0, psi])
-        eta_dot = np.zeros(6)
-        eta_dot[:2] = speed * tangent
-        eta_dot[2] = -climb * speed
-        eta_dot[5] = speed * kappa
-        eta_ddot = np.zeros(6)
-        eta_ddot[:2] = speed * speed * kappa * normal
-        eta_ddot[2] = -climb_rate * speed * speed
-        eta_ddot[5] = speed * speed * dkappa
-        return Reference(t, eta, eta_dot, eta_ddot)
+        v2 = speed * speed
+        return Reference(
+            t,
+            np.array([north, east, -height, 0.0, 0.0, psi]),
+            np.array([speed * c, speed * s_, -climb * speed, 0.0, 0.0, speed * kappa]),
+            np.array([-v2 * kappa * s_, v2 * kappa * c, -climb_rate * v2, 0.0, 0.0, v2 * dkappa]))
 
 
 class AltitudeProfile:

@@ -8,8 +8,8 @@ eta and nu, linear. Angle residuals are wrapped; P is kept symmetric; a failed C
 to P0 around the current mean and is counted, never raised.
 
 `LumpedUncertaintyUKF` subclasses filterpy's `UnscentedKalmanFilter` so that the 37 sigma points
-go through the process model in one jitted call and the unscented transform is vectorised;
-filterpy supplies the sigma points, weights and filter state. The measurement is linear, h(x) = H x with H = [I 0], so the
+are built, propagated through the process model and recombined in one jitted call; filterpy
+supplies the filter state and the Merwe weights. The measurement is linear, h(x) = H x with H = [I 0], so the
 unscented transform of the sigma points gives exactly z_pred = H x and S = H P H^T + R, and the
 update is the Kalman one. The stock filter with the per-point functions of this module gives the
 same numbers to rounding (tested).
@@ -17,6 +17,7 @@ same numbers to rounding (tested).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -98,13 +99,60 @@ def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray,
 
 
 @njit(cache=True)
-def observer_transition_batch(sigmas: np.ndarray, dt: float, applied: np.ndarray,
-                              params: np.void) -> np.ndarray:
-    """`observer_transition` for every row of `sigmas` in one call."""
-    out = np.empty_like(sigmas)
-    for i in range(sigmas.shape[0]):
-        out[i] = observer_transition(sigmas[i], dt, applied, params)
-    return out
+def _wrap_angle_columns(values: np.ndarray) -> None:
+    """Wrap columns 3:6 of each row to [-pi, pi), in place."""
+    for i in range(values.shape[0]):
+        for j in range(3, 6):
+            values[i, j] = (values[i, j] + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def unscented_prediction(x: np.ndarray, covariance: np.ndarray, process_noise: np.ndarray,
+                         dt: float, applied: np.ndarray, params: np.void, mean_weights: np.ndarray,
+                         cov_weights: np.ndarray, spread: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The UKF's predict in one call: Merwe sigma points x +- rows of the upper Cholesky factor of
+    spread * P (spread = n + lambda), each through `observer_transition`, then the weighted mean
+    (angles as wrapped offsets from the centre point) and covariance plus Q.
+    Returns (x_prior, P_prior, propagated sigma points)."""
+    n = x.shape[0]
+    lower = np.linalg.cholesky(spread * covariance)
+    sigmas = np.empty((2 * n + 1, n))
+    sigmas[0] = observer_transition(x, dt, applied, params)
+    for k in range(n):
+        sigmas[k + 1] = observer_transition(x + lower[:, k], dt, applied, params)
+        sigmas[n + k + 1] = observer_transition(x - lower[:, k], dt, applied, params)
+    offsets = sigmas - sigmas[0]
+    _wrap_angle_columns(offsets)
+    mean = sigmas[0] + mean_weights @ offsets
+    for j in range(3, 6):
+        mean[j] = (mean[j] + math.pi) % (2.0 * math.pi) - math.pi
+    deviations = sigmas - mean
+    _wrap_angle_columns(deviations)
+    weighted = deviations.copy()
+    for i in range(weighted.shape[0]):
+        weighted[i] *= cov_weights[i]
+    prior = weighted.T @ deviations + process_noise
+    return mean, 0.5 * (prior + prior.T), sigmas
+
+
+@njit(cache=True)
+def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Kalman update for z = [eta, nu] = H x, H = [I 0]; angle innovations wrapped.
+    Returns (x, P, S, S^-1, K, innovation y)."""
+    m = z.shape[0]
+    system = covariance[:m, :m] + noise
+    system_inv = np.linalg.inv(system)
+    gain = covariance[:, :m] @ system_inv
+    innovation = z - x[:m]
+    for j in range(3, 6):
+        innovation[j] = (innovation[j] + math.pi) % (2.0 * math.pi) - math.pi
+    posterior = x + gain @ innovation
+    for j in range(3, 6):
+        posterior[j] = (posterior[j] + math.pi) % (2.0 * math.pi) - math.pi
+    updated = covariance - gain @ system @ gain.T
+    return (posterior, 0.5 * (updated + updated.T), system, system_inv, gain, innovation)
 
 
 def wrap_angles(values: np.ndarray) -> np.ndarray:
@@ -134,67 +182,31 @@ def measure(x: np.ndarray) -> np.ndarray:
     return x[:MEASUREMENT_SIZE]
 
 
-def unscented_transform(sigmas: np.ndarray, mean_weights: np.ndarray, cov_weights: np.ndarray,
-                        noise_cov: np.ndarray | None = None, mean_fn: Any = None,
-                        residual_fn: Any = None) -> tuple[np.ndarray, np.ndarray]:
-    """filterpy's unscented transform with the angle-aware mean and residual, vectorised."""
-    mean = weighted_mean(sigmas, mean_weights)
-    deviations = residual(sigmas, mean)
-    covariance = (deviations * cov_weights[:, None]).T @ deviations
-    if noise_cov is not None:
-        covariance += noise_cov
-    return mean, covariance
-
-
-def upper_cholesky(matrix: np.ndarray) -> np.ndarray:
-    """Upper factor U, U^T U = matrix, as filterpy's sigma points use it (numpy is faster here
-    than scipy's checked wrapper)."""
-    return np.linalg.cholesky(matrix).T
-
-
-class VectorisedSigmaPoints(MerweScaledSigmaPoints):
-    """Merwe scaled sigma points, x +- rows of sqrt((n + lambda) P), built in one expression."""
-
-    def sigma_points(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:  # noqa: N803 (filterpy)
-        lambda_ = self.alpha**2 * (self.n + self.kappa) - self.n
-        root = self.sqrt((lambda_ + self.n) * P)
-        return np.vstack([x, x + root, x - root])
-
-
 class LumpedUncertaintyUKF(UnscentedKalmanFilter):
-    """filterpy's UKF with the process model applied to all sigma points in one call."""
+    """filterpy's UKF whose predict and update each run as one jitted call."""
 
     def __init__(self, dt: float, points: MerweScaledSigmaPoints, params: np.void) -> None:
         super().__init__(STATE_SIZE, MEASUREMENT_SIZE, dt, hx=measure, fx=observer_transition,
                          points=points, x_mean_fn=weighted_mean, z_mean_fn=weighted_mean,
                          residual_x=residual, residual_z=residual, state_add=state_add)
         self.params = params
-
-    def compute_process_sigmas(self, dt: float, fx: Any = None, **fx_args: Any) -> None:
-        sigmas = self.points_fn.sigma_points(self.x, self.P)
-        self.sigmas_f = observer_transition_batch(sigmas, dt, fx_args['applied'], self.params)
+        self._spread = points.alpha**2 * (STATE_SIZE + points.kappa)
 
     def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,  # noqa: N803
                 **fx_args: Any) -> None:
-        """filterpy's predict without re-drawing sigma points from the prior: the linear update
-        below does not use them."""
-        self.compute_process_sigmas(self._dt if dt is None else dt, fx, **fx_args)
-        self.x, self.P = (unscented_transform if UT is None else UT)(
-            self.sigmas_f, self.Wm, self.Wc, self.Q, self.x_mean, self.residual_x)
+        """Sigma points, process model and unscented transform in one call (filterpy's predict
+        also re-draws sigma points from the prior for its update; the linear update needs none)."""
+        self.x, self.P, self.sigmas_f = unscented_prediction(
+            self.x, self.P, self.Q, self._dt if dt is None else dt, fx_args['applied'],
+            self.params, self.Wm, self.Wc, self._spread)
         self.x_prior = self.x.copy()
         self.P_prior = self.P.copy()
 
     def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,  # noqa: N803
                **hx_args: Any) -> None:
         """Kalman update for the linear measurement of eta and nu (see the module docstring)."""
-        noise = self.R if R is None else R
-        covariance = self.P
-        self.S = covariance[:MEASUREMENT_SIZE, :MEASUREMENT_SIZE] + noise
-        self.SI = np.linalg.inv(self.S)
-        self.K = covariance[:, :MEASUREMENT_SIZE] @ self.SI
-        self.y = residual(z, self.x[:MEASUREMENT_SIZE])
-        self.x = state_add(self.x, self.K @ self.y)
-        self.P = covariance - self.K @ self.S @ self.K.T
+        self.x, self.P, self.S, self.SI, self.K, self.y = linear_update(
+            self.x, self.P, np.asarray(z, dtype=float), self.R if R is None else R)
         self.z = np.array(z, copy=True)
         self.x_post = self.x.copy()
         self.P_post = self.P.copy()
@@ -247,8 +259,7 @@ class LumpedUncertaintyObserver:
         if stock:
             self.filter = stock_ukf(config.nominal_step_s, config, self.params)
         else:
-            points = VectorisedSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa,
-                                           sqrt_method=upper_cholesky)
+            points = MerweScaledSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa)
             self.filter = LumpedUncertaintyUKF(config.nominal_step_s, points, self.params)
         self._t: float | None = None
         self._applied: np.ndarray | None = None
@@ -256,6 +267,8 @@ class LumpedUncertaintyObserver:
         self.covariance_resets = 0
         self._default_r = np.diag(config.default_measurement_std() ** 2)
         self._q_step = -1.0
+        self._r_std: np.ndarray | None = None
+        self._r = self._default_r
         self._q = np.zeros((STATE_SIZE, STATE_SIZE))
 
     def command(self, u: np.ndarray) -> None:
@@ -269,7 +282,7 @@ class LumpedUncertaintyObserver:
         """Fuse one odometry sample at time t (s); `std` is its per-axis 1-sigma (zeros or None:
         the configured default)."""
         z = np.concatenate([eta, nu])
-        r = self._default_r if std is None or not np.any(std) else np.diag(np.maximum(std, 1e-9) ** 2)
+        r = self._measurement_noise(std)
         ukf = self.filter
         if self._t is None:
             ukf.x = np.concatenate([z, np.zeros(6)])
@@ -293,6 +306,15 @@ class LumpedUncertaintyObserver:
                                 ukf.P[:12, :12].copy(), ukf.P[12:, 12:].copy(), nis,
                                 self.covariance_resets)
 
+    def _measurement_noise(self, std: np.ndarray | None) -> np.ndarray:
+        """R from the odometry's per-axis std (rebuilt only when it changes), else the default."""
+        if std is None or not np.any(std):
+            return self._default_r
+        if self._r_std is None or not np.array_equal(std, self._r_std):
+            self._r_std = np.array(std, dtype=float)
+            self._r = np.diag(np.maximum(self._r_std, 1e-9) ** 2)
+        return self._r
+
     def _guarded(self, step: Any, fallback: Any) -> None:
         """Run a filter step; on a failed Cholesky reset P to P0 around the mean and retry; if that
         fails too, run `fallback` (the mean alone) with P = P0. Counted, never raised."""
@@ -307,8 +329,7 @@ class LumpedUncertaintyObserver:
             except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
                 fallback()
                 ukf.P = self._p0.copy()
-        ukf.P = 0.5 * (ukf.P + ukf.P.T)
-        if not np.all(np.isfinite(ukf.x)):
+        if not np.isfinite(ukf.x.sum()):
             self.covariance_resets += 1
             ukf.x = np.concatenate([self._last_measurement, np.zeros(6)])
             ukf.P = self._p0.copy()

@@ -181,8 +181,19 @@ def kinematics_matrix_rate(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def kinematics(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """eta_dot = J(eta) nu: NED position rate (m/s) and Euler angle rates (rad/s)."""
-    return mat_vec(kinematics_matrix(eta), nu)
+    """eta_dot = J(eta) nu: NED position rate (m/s) and Euler angle rates (rad/s); the product
+    of `kinematics_matrix` written out, since it runs 37 times a step in the observer."""
+    rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
+    cf, sf = math.cos(eta[3]), math.sin(eta[3])
+    ct, tt = math.cos(eta[4]), math.tan(eta[4])
+    p, q, r = nu[3], nu[4], nu[5]
+    out = np.empty(6)
+    for i in range(3):
+        out[i] = rot[i, 0] * nu[0] + rot[i, 1] * nu[1] + rot[i, 2] * nu[2]
+    out[3] = p + sf * tt * q + cf * tt * r
+    out[4] = cf * q - sf * r
+    out[5] = (sf * q + cf * r) / ct
+    return out
 
 
 @njit(cache=True)
@@ -201,22 +212,23 @@ def coriolis_centrifugal(nu: np.ndarray, params: np.void) -> np.ndarray:
     The hull's Munk moment is not here: it is in the aerodynamics (C*1 terms).
     """
     p = params
-    v = nu[:3]
-    w = nu[3:]
-    m_t_v = np.array([(p.m + p.a11) * v[0], (p.m + p.a22) * v[1], (p.m + p.a33) * v[2]])
-    j_t_w = np.array([
-        (p.Jx + p.a44) * w[0] - p.Jxz * w[2],
-        (p.Jy + p.a55) * w[1],
-        (p.Jz + p.a66) * w[2] - p.Jxz * w[0],
-    ])
-    momentum = cross(w, m_t_v)
-    centripetal = cross(w, cross(w, p.r_G))
-    spin = cross(w, j_t_w)
-    transport = cross(p.r_G, cross(w, v))
+    u, v, w, wp, wq, wr = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    gx, gy, gz = p.r_G[0], p.r_G[1], p.r_G[2]
+    # m_t o v and J_t w
+    mu, mv, mw = (p.m + p.a11) * u, (p.m + p.a22) * v, (p.m + p.a33) * w
+    jp = (p.Jx + p.a44) * wp - p.Jxz * wr
+    jq = (p.Jy + p.a55) * wq
+    jr = (p.Jz + p.a66) * wr - p.Jxz * wp
+    # w x r_G, then w x (w x r_G); w x v, then r_G x (w x v)
+    ax, ay, az = wq * gz - wr * gy, wr * gx - wp * gz, wp * gy - wq * gx
+    bx, by, bz = wq * w - wr * v, wr * u - wp * w, wp * v - wq * u
     out = np.empty(6)
-    for i in range(3):
-        out[i] = -momentum[i] - p.m * centripetal[i]
-        out[3 + i] = -spin[i] - p.m * transport[i]
+    out[0] = -(wq * mw - wr * mv) - p.m * (wq * az - wr * ay)
+    out[1] = -(wr * mu - wp * mw) - p.m * (wr * ax - wp * az)
+    out[2] = -(wp * mv - wq * mu) - p.m * (wp * ay - wq * ax)
+    out[3] = -(wq * jr - wr * jq) - p.m * (gy * bz - gz * by)
+    out[4] = -(wr * jp - wp * jr) - p.m * (gz * bx - gx * bz)
+    out[5] = -(wp * jq - wq * jp) - p.m * (gx * by - gy * bx)
     return out
 
 
@@ -241,7 +253,8 @@ def air_relative_velocity(eta: np.ndarray, nu: np.ndarray, wind_ned: np.ndarray)
     """nu_r = nu - [R^T v_wind; 0]: body velocity relative to the air (m/s, rad/s, body FRD)."""
     rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
     nu_r = nu.copy()
-    nu_r[:3] -= mat_vec(rot.T, wind_ned)
+    for i in range(3):
+        nu_r[i] -= rot[0, i] * wind_ned[0] + rot[1, i] * wind_ned[1] + rot[2, i] * wind_ned[2]
     return nu_r
 
 
