@@ -5,11 +5,11 @@ Writes benchmarks/results/closed_loop.json. Run: .venv/bin/python benchmarks/ben
 
 from __future__ import annotations
 
-import json
 import time
-from pathlib import Path
 
 import numpy as np
+
+from results_file import write_results
 
 from airship_controller.smc import SlidingModeController, load_controller_config
 from airship_controller.trajectory import make_trajectory
@@ -18,7 +18,6 @@ from airship_sil.loop import run_scenario
 from airship_sim.plant import Plant
 from airship_sim.scenario import load_scenario
 
-RESULTS = Path(__file__).parent / 'results' / 'closed_loop.json'
 STAGES = ('odometry_and_reference', 'observer', 'controller', 'true_lumped_uncertainty', 'plant')
 
 
@@ -61,9 +60,7 @@ def main() -> None:
     figures = {'scenario': 'paper', 'duration_s': scenario.duration_s, 'steps': scenario.steps,
                'runs': runs, 'stage_us_per_step': stage_breakdown(20.0),
                'target_real_time_factor': 10.0}
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(figures, indent=2) + '\n')
-    print(json.dumps(figures, indent=2))
+    write_results('closed_loop', figures)
 
 
 if __name__ == '__main__':

@@ -5,17 +5,16 @@ Writes benchmarks/results/observer.json. Run: .venv/bin/python benchmarks/bench_
 
 from __future__ import annotations
 
-import json
 import time
-from pathlib import Path
 
 import numpy as np
+
+from results_file import write_results
 
 from airship_estimator.ukf import LumpedUncertaintyObserver, load_observer_config
 from airship_sim.plant import Plant
 from airship_sim.scenario import load_scenario
 
-RESULTS = Path(__file__).parent / 'results' / 'observer.json'
 
 
 def odometry(steps: int) -> list[tuple[float, np.ndarray, np.ndarray]]:
@@ -55,9 +54,7 @@ def main() -> None:
         'speedup': best['stock'] / best['subclassed'],
         'target_speedup': 5.0,
     }
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(figures, indent=2) + '\n')
-    print(json.dumps(figures, indent=2))
+    write_results('observer', figures)
 
 
 if __name__ == '__main__':

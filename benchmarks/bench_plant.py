@@ -5,18 +5,16 @@ Writes benchmarks/results/plant.json. Run: .venv/bin/python benchmarks/bench_pla
 
 from __future__ import annotations
 
-import json
-import platform
 import time
 from collections.abc import Callable
-from pathlib import Path
 
+
+from results_file import write_results
 
 from airship_sim import model
 from airship_sim.plant import Plant
 from airship_sim.scenario import load_scenario
 
-RESULTS = Path(__file__).parent / 'results' / 'plant.json'
 
 
 def best_of(repeats: int, run: Callable[[], None]) -> float:
@@ -58,7 +56,6 @@ def main() -> None:
     quiet_s = best_of(3, plant_steps(0.0)) / steps
     windowed_s = best_of(3, plant_steps(120.0)) / steps
     figures = {
-        'machine': {'python': platform.python_version(), 'processor': platform.machine()},
         'step_s': scenario.step_s,
         'rk4_step_us': rk4_s * 1e6,
         'rhs_evaluation_us': rhs_s * 1e6,
@@ -67,9 +64,7 @@ def main() -> None:
         'rk4_real_time_factor': scenario.step_s / rk4_s,
         'target_rk4_step_us': 100.0,
     }
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(figures, indent=2) + '\n')
-    print(json.dumps(figures, indent=2))
+    write_results('plant', figures)
 
 
 if __name__ == '__main__':

@@ -31,14 +31,13 @@ from pydantic import Field
 from pydantic.dataclasses import dataclass as file_dataclass
 
 from airship_sim import model
-from airship_sim.config import FILE_CONFIG, Real, load_ros_parameters
+from airship_sim.config import FILE_CONFIG, NonNegative, Real, load_ros_parameters
 from airship_sim.vehicle import Vehicle
 
 STATE_SIZE = 18
 MEASUREMENT_SIZE = 12
 ANGLES = slice(3, 6)
 
-NonNegative = Annotated[Real, Field(ge=0)]
 Triple = tuple[NonNegative, NonNegative, NonNegative]
 
 

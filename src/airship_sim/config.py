@@ -15,7 +15,7 @@ import dataclasses
 import typing
 
 import yaml
-from pydantic import ConfigDict, Strict, TypeAdapter, ValidationError
+from pydantic import ConfigDict, Field, Strict, TypeAdapter, ValidationError
 
 T = TypeVar('T')
 
@@ -23,6 +23,8 @@ T = TypeVar('T')
 FILE_CONFIG = ConfigDict(extra='forbid')
 #: A number as written in a file: an int or a float, never a string or a bool.
 Real = typing.Annotated[float, Strict()]
+Positive = typing.Annotated[Real, Field(gt=0)]
+NonNegative = typing.Annotated[Real, Field(ge=0)]
 
 
 class ConfigError(ValueError):

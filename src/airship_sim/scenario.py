@@ -14,12 +14,11 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 from pydantic.dataclasses import dataclass
 
-from airship_sim.config import FILE_CONFIG, ConfigError, Real, packaged_or_path, read_yaml, validate
+from airship_sim.config import (FILE_CONFIG, ConfigError, NonNegative, Positive, Real,
+                                packaged_or_path, read_yaml, validate)
 from airship_sim.model import AERO_COEFFICIENTS
 from airship_sim.vehicle import Vehicle, load_vehicle
 
-Positive = Annotated[Real, Field(gt=0)]
-NonNegative = Annotated[Real, Field(ge=0)]
 Heading = Annotated[Real, Field(ge=-360.0, le=360.0)]
 Speed = Annotated[Real, Field(gt=0, le=15.0)]
 Vector2 = tuple[Real, Real]

@@ -14,10 +14,9 @@ import numpy as np
 from pydantic import Field
 from pydantic.dataclasses import dataclass
 
-from airship_sim.config import FILE_CONFIG, ConfigError, Real, load, packaged_or_path
+from airship_sim.config import (FILE_CONFIG, ConfigError, NonNegative, Positive, Real, load,
+                                packaged_or_path)
 
-Positive = Annotated[Real, Field(gt=0)]
-NonNegative = Annotated[Real, Field(ge=0)]
 
 #: Actuator order of every actuator vector u: thrust N, tilt rad, elevators rad, rudder rad, tail N.
 ACTUATOR_NAMES = ('thrust', 'tilt', 'elevator_left', 'elevator_right', 'rudder', 'tail_thrust')
