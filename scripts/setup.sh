@@ -12,7 +12,18 @@ PY
     "$python" -m venv .venv
     .venv/bin/python -m pip install --quiet --upgrade pip
 fi
-.venv/bin/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+pip=(.venv/bin/python -m pip install --quiet --disable-pip-version-check)
+# The ROS 2 interface package (CMake, rosidl) is built from source against the ROS wheels,
+# without build isolation so that ament finds the wheels in this environment. Rebuilt only when
+# its sources change.
+messages=$(find src/airship_msgs -type f \( -name '*.msg' -o -name '*.txt' -o -name '*.xml' -o -name '*.toml' \) -print0 \
+           | sort -z | xargs -0 cat | cat - scripts/ros-build-requirements.txt | sha256sum | cut -d' ' -f1)
+if [ "$(cat .venv/.airship-msgs-sources 2>/dev/null)" != "$messages" ]; then
+    "${pip[@]}" -r scripts/ros-build-requirements.txt
+    "${pip[@]}" --no-build-isolation ./src/airship_msgs
+    echo "$messages" > .venv/.airship-msgs-sources
+fi
+"${pip[@]}" -e '.[test]'
 # numba's on-disk cache checks only a function's own file, not the jitted functions it calls:
 # drop every cache when any source changed, so no stale inlined model survives an update.
 sources=$(find src -name '*.py' -print0 | sort -z | xargs -0 cat | sha256sum | cut -d' ' -f1)
