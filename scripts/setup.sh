@@ -16,7 +16,7 @@ pip=(.venv/bin/python -m pip install --quiet --disable-pip-version-check)
 # The ROS 2 interface package (CMake, rosidl) is built from source against the ROS wheels,
 # without build isolation so that ament finds the wheels in this environment. Rebuilt only when
 # its sources change.
-messages=$(find src/airship_msgs -type f \( -name '*.msg' -o -name '*.txt' -o -name '*.xml' -o -name '*.toml' \) -print0 \
+messages=$(find src/airship_msgs -type f \( -name '*.msg' -o -name '*.txt' -o -name '*.xml' -o -name '*.toml' -o -name '*.py' \) -print0 \
            | sort -z | xargs -0 cat | cat - scripts/ros-build-requirements.txt | sha256sum | cut -d' ' -f1)
 if [ "$(cat .venv/.airship-msgs-sources 2>/dev/null)" != "$messages" ]; then
     "${pip[@]}" -r scripts/ros-build-requirements.txt

@@ -33,4 +33,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs geometry_msgs
 )
 
+# The contract (topic names, QoS, frames, conversions) ships in the same Python package as the
+# generated messages, so that the interface is defined in one place.
+install(FILES python/frames.py python/contract.py python/convert.py
+        DESTINATION "${PYTHON_INSTALL_DIR}/${PROJECT_NAME}")
+
 ament_package()

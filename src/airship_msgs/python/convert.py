@@ -1,0 +1,218 @@
+"""Core arrays (NED / FRD, SI) <-> messages of the contract (ENU / FLU, REP 103).
+
+Nodes call these and nothing else to cross the boundary. Stamps are exact integer nanoseconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Transform, Twist, WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME
+from airship_msgs.frames import (ANGLE_RATE_SIGNS, body_flu_to_frd, body_frd_to_flu,
+                                 covariance_enu_to_ned, covariance_flu_to_frd,
+                                 covariance_frd_to_flu, covariance_ned_to_enu, dof_ned_to_enu,
+                                 euler_ned_from_quaternion, position_enu_to_ned,
+                                 position_ned_to_enu, quaternion_from_euler_ned,
+                                 yaw_enu_from_ned)
+from airship_msgs.msg import ActuatorCommand, ControllerState, LumpedUncertainty
+
+NANOSECONDS = 1_000_000_000
+
+
+def stamp(t_s: float) -> Time:
+    """Sim or telemetry time in seconds -> builtin_interfaces/Time (rounded to 1 ns)."""
+    total = round(t_s * NANOSECONDS)
+    return Time(sec=total // NANOSECONDS, nanosec=total % NANOSECONDS)
+
+
+def seconds(time: Time) -> float:
+    """builtin_interfaces/Time -> seconds."""
+    return time.sec + time.nanosec / NANOSECONDS
+
+
+def clock_message(t_s: float) -> Clock:
+    """/clock at sim time t_s."""
+    return Clock(clock=stamp(t_s))
+
+
+def _full_covariance(covariance: np.ndarray | None, size: int) -> np.ndarray:
+    """A covariance given as per-axis std (size,) or as a matrix (size, size)."""
+    if covariance is None:
+        return np.zeros((size, size))
+    covariance = np.asarray(covariance, dtype=float)
+    return np.diag(covariance**2) if covariance.ndim == 1 else covariance
+
+
+def odometry_message(t_s: float, eta: np.ndarray, nu: np.ndarray,
+                     covariance: np.ndarray | None = None) -> Odometry:
+    """nav_msgs/Odometry from eta (NED) and nu (FRD); `covariance` of [eta, nu] as 12 per-axis
+    std or a 12x12 matrix (the observer's P)."""
+    message = Odometry()
+    message.header.stamp = stamp(t_s)
+    message.header.frame_id = ODOM_FRAME
+    message.child_frame_id = BASE_LINK_FRAME
+    pose = message.pose.pose
+    pose.position.x, pose.position.y, pose.position.z = map(float, position_ned_to_enu(eta[:3]))
+    q = quaternion_from_euler_ned(*eta[3:6])
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = map(float, q)
+    twist = message.twist.twist
+    twist.linear.x, twist.linear.y, twist.linear.z = map(float, body_frd_to_flu(nu[:3]))
+    twist.angular.x, twist.angular.y, twist.angular.z = map(float, body_frd_to_flu(nu[3:6]))
+    full = _full_covariance(covariance, 12)
+    message.pose.covariance = covariance_ned_to_enu(full[:6, :6]).ravel()
+    message.twist.covariance = covariance_frd_to_flu(full[6:, 6:]).ravel()
+    return message
+
+
+def odometry_arrays(message: Odometry) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """(t_s, eta NED, nu FRD, per-axis std of [eta, nu]) from nav_msgs/Odometry."""
+    pose = message.pose.pose
+    position = position_enu_to_ned([pose.position.x, pose.position.y, pose.position.z])
+    q = pose.orientation
+    eta = np.concatenate([position, euler_ned_from_quaternion([q.x, q.y, q.z, q.w])])
+    twist = message.twist.twist
+    nu = np.concatenate([body_flu_to_frd([twist.linear.x, twist.linear.y, twist.linear.z]),
+                         body_flu_to_frd([twist.angular.x, twist.angular.y, twist.angular.z])])
+    pose_cov = covariance_enu_to_ned(np.reshape(message.pose.covariance, (6, 6)))
+    twist_cov = covariance_flu_to_frd(np.reshape(message.twist.covariance, (6, 6)))
+    std = np.sqrt(np.maximum(np.concatenate([np.diag(pose_cov), np.diag(twist_cov)]), 0.0))
+    return seconds(message.header.stamp), eta, nu, std
+
+
+def quaternion_norm_error(message: Odometry) -> float:
+    """| |q| - 1 | of an odometry orientation (0 for a valid quaternion)."""
+    q = message.pose.pose.orientation
+    return abs(float(np.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)) - 1.0)
+
+
+def actuator_message(t_s: float, u: np.ndarray) -> ActuatorCommand:
+    """airship_msgs/ActuatorCommand from u = [T, mu, deL, deR, dr, Tt] (N, rad, N)."""
+    thrust, tilt, left, right, rudder, tail = map(float, u)
+    message = ActuatorCommand(thrust=thrust, tilt=tilt, elevator_left=left, elevator_right=right,
+                              rudder=rudder, tail_thrust=tail)
+    message.header.stamp = stamp(t_s)
+    message.header.frame_id = BASE_LINK_FRAME
+    return message
+
+
+def actuator_array(message: ActuatorCommand) -> tuple[float, np.ndarray]:
+    """(t_s, u) from airship_msgs/ActuatorCommand."""
+    return seconds(message.header.stamp), np.array([
+        message.thrust, message.tilt, message.elevator_left, message.elevator_right,
+        message.rudder, message.tail_thrust])
+
+
+def lumped_uncertainty_message(t_s: float, lumped_uncertainty: np.ndarray,
+                               covariance: np.ndarray | None = None) -> LumpedUncertainty:
+    """airship_msgs/LumpedUncertainty (base_link FLU) from d (N, N m, body FRD) and its 6x6
+    covariance (FRD)."""
+    message = LumpedUncertainty()
+    message.header.stamp = stamp(t_s)
+    message.header.frame_id = BASE_LINK_FRAME
+    force = body_frd_to_flu(lumped_uncertainty[:3])
+    torque = body_frd_to_flu(lumped_uncertainty[3:])
+    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = map(float, force)
+    message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = map(float, torque)
+    message.covariance = covariance_frd_to_flu(_full_covariance(covariance, 6)).ravel()
+    return message
+
+
+def lumped_uncertainty_arrays(message: LumpedUncertainty) -> tuple[float, np.ndarray, np.ndarray]:
+    """(t_s, d FRD, 6x6 covariance FRD) from airship_msgs/LumpedUncertainty."""
+    w = message.wrench
+    d = np.concatenate([body_flu_to_frd([w.force.x, w.force.y, w.force.z]),
+                        body_flu_to_frd([w.torque.x, w.torque.y, w.torque.z])])
+    covariance = covariance_flu_to_frd(np.reshape(message.covariance, (6, 6)))
+    return seconds(message.header.stamp), d, covariance
+
+
+def wrench_message(t_s: float, wrench: np.ndarray) -> WrenchStamped:
+    """geometry_msgs/WrenchStamped (base_link) from tau (N, N m, body FRD)."""
+    message = WrenchStamped()
+    message.header.stamp = stamp(t_s)
+    message.header.frame_id = BASE_LINK_FRAME
+    force, torque = body_frd_to_flu(wrench[:3]), body_frd_to_flu(wrench[3:])
+    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = map(float, force)
+    message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = map(float, torque)
+    return message
+
+
+def wrench_array(message: WrenchStamped) -> tuple[float, np.ndarray]:
+    """(t_s, tau FRD) from geometry_msgs/WrenchStamped."""
+    w = message.wrench
+    return seconds(message.header.stamp), np.concatenate([
+        body_flu_to_frd([w.force.x, w.force.y, w.force.z]),
+        body_flu_to_frd([w.torque.x, w.torque.y, w.torque.z])])
+
+
+def controller_state_message(t_s: float, kind: str, sliding_surface: np.ndarray,
+                             tracking_error: np.ndarray, eta_d: np.ndarray,
+                             saturated: np.ndarray) -> ControllerState:
+    """airship_msgs/ControllerState from the core's per-DOF vectors (NED/FRD convention)."""
+    message = ControllerState(controller=kind)
+    message.header.stamp = stamp(t_s)
+    message.header.frame_id = ODOM_FRAME
+    message.sliding_surface = dof_ned_to_enu(sliding_surface)
+    message.tracking_error = dof_ned_to_enu(tracking_error)
+    message.desired_pose = np.concatenate([position_ned_to_enu(eta_d[:3]),
+                                           [eta_d[3], -eta_d[4], yaw_enu_from_ned(eta_d[5])]])
+    message.saturated = [bool(flag) for flag in saturated]
+    return message
+
+
+def controller_state_arrays(message: ControllerState) -> tuple[float, np.ndarray, np.ndarray]:
+    """(t_s, sliding surface, tracking error), both back in the NED/FRD convention."""
+    return (seconds(message.header.stamp), dof_ned_to_enu(np.array(message.sliding_surface)),
+            dof_ned_to_enu(np.array(message.tracking_error)))
+
+
+def reference_message(t_s: float, eta: np.ndarray, eta_dot: np.ndarray,
+                      eta_ddot: np.ndarray) -> MultiDOFJointTrajectory:
+    """trajectory_msgs/MultiDOFJointTrajectory with one point (pose, velocity, acceleration in
+    odom ENU; angular rates about the ENU axes) from eta_d and its derivatives (NED)."""
+    message = MultiDOFJointTrajectory()
+    message.header.stamp = stamp(t_s)
+    message.header.frame_id = ODOM_FRAME
+    message.joint_names = [BASE_LINK_FRAME]
+    point = MultiDOFJointTrajectoryPoint()
+    transform = Transform()
+    transform.translation.x, transform.translation.y, transform.translation.z = map(
+        float, position_ned_to_enu(eta[:3]))
+    q = quaternion_from_euler_ned(*eta[3:6])
+    transform.rotation.x, transform.rotation.y, transform.rotation.z, transform.rotation.w = map(float, q)
+    point.transforms = [transform]
+    point.velocities = [_earth_twist(eta_dot)]
+    point.accelerations = [_earth_twist(eta_ddot)]
+    message.points = [point]
+    return message
+
+
+def _earth_twist(rates: np.ndarray) -> Twist:
+    """Earth-frame rates of [position, roll, pitch, yaw] (NED) as an ENU twist."""
+    twist = Twist()
+    twist.linear.x, twist.linear.y, twist.linear.z = map(float, position_ned_to_enu(rates[:3]))
+    twist.angular.x, twist.angular.y, twist.angular.z = map(float, ANGLE_RATE_SIGNS * rates[3:6])
+    return twist
+
+
+def _earth_rates(twist: Twist) -> np.ndarray:
+    return np.concatenate([
+        position_enu_to_ned([twist.linear.x, twist.linear.y, twist.linear.z]),
+        ANGLE_RATE_SIGNS * np.array([twist.angular.x, twist.angular.y, twist.angular.z])])
+
+
+def reference_arrays(message: MultiDOFJointTrajectory) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """(t_s, eta_d, eta_dot_d, eta_ddot_d) in NED from the reference message."""
+    point = message.points[0]
+    transform = point.transforms[0]
+    r = transform.rotation
+    eta = np.concatenate([
+        position_enu_to_ned([transform.translation.x, transform.translation.y, transform.translation.z]),
+        euler_ned_from_quaternion([r.x, r.y, r.z, r.w])])
+    return (seconds(message.header.stamp), eta, _earth_rates(point.velocities[0]),
+            _earth_rates(point.accelerations[0]))
