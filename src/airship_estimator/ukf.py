@@ -143,7 +143,7 @@ def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: n
     m = z.shape[0]
     system = covariance[:m, :m] + noise
     system_inv = np.linalg.inv(system)
-    gain = covariance[:, :m] @ system_inv
+    gain = np.ascontiguousarray(covariance[:, :m]) @ np.ascontiguousarray(system_inv)
     innovation = z - x[:m]
     for j in range(3, 6):
         innovation[j] = (innovation[j] + math.pi) % (2.0 * math.pi) - math.pi

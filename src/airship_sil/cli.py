@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -16,9 +17,13 @@ from rich.table import Table
 
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
+from airship_controller.trajectory import make_trajectory
+from airship_msgs import contract
+from airship_sil.bag import BagError
+from airship_sil.graph import GraphError
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
-from airship_sil.rundir import default_run_directory, write_metrics, write_run_record
+from airship_sil.rundir import plain, default_run_directory, write_metrics, write_run_record
 from airship_sim.config import ConfigError
 from airship_sim.plant import Plant, PlantDivergedError
 from airship_sim.scenario import Scenario, load_scenario
@@ -80,11 +85,66 @@ def summary_table(metrics: dict) -> Table:
     return table
 
 
+def _graph_parameters(args: argparse.Namespace, scenario: Scenario, kind: str,
+                      observer_config: object, controller_config: object, bag: Path
+                      ) -> dict[str, dict[str, object]]:
+    """The resolved ROS parameters of every node of one graph run."""
+    graph = {'await_recorder': True}
+    source = Path(args.scenario)
+    scenario_source = str(source.resolve()) if source.is_file() else str(args.scenario)
+    simulator = {'scenario': scenario_source, 'duration_s': scenario.duration_s,
+                 'seed': scenario.seed, 'realtime': bool(args.realtime)}
+    return {
+        'simulator': {**graph, **simulator},
+        'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
+        'controller': {**graph, 'vehicle': str(scenario.vehicle), **plain(controller_config)},
+        'trajectory_generator': {**graph, 'scenario': scenario_source},
+        'recorder': {'bag': str(bag)},
+    }
+
+
+def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: str,
+               observer_config: object, controller_config: object, progress: Progress) -> RunLog:
+    """One graph run for controller `kind`: its processes, bag and signals (read from the bag)."""
+    from airship_sil.bag import read_run
+    from airship_sil.graph import DiagnosticsMonitor, Graph, parameter_file
+
+    directory = out / kind
+    directory.mkdir(parents=True, exist_ok=True)
+    bag = directory / 'bag'
+    parameters = parameter_file(directory / 'ros_parameters.yaml', _graph_parameters(
+        args, scenario, kind, observer_config, controller_config, bag))
+    domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
+    graph = Graph(directory, parameters, domain_id, compose=args.compose)
+    monitor = DiagnosticsMonitor(domain_id)
+    task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
+    clock: list[float] = []
+
+    def report() -> None:
+        monitor.poll()
+        status = monitor.values.get(f'{contract.NAMESPACE}/simulator', {})
+        if 'sim_time_s' in status:
+            t = float(status['sim_time_s'])
+            clock.append(clock[0] if clock else time.monotonic())
+            factor = t / max(time.monotonic() - clock[0], 1e-9)
+            progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
+
+    try:
+        graph.start()
+        wall_time = graph.wait(report, timeout_s=args.timeout)
+        graph.finish()
+    finally:
+        graph.stop()
+        monitor.close()
+    trajectory = make_trajectory(scenario.trajectory)
+    log = read_run(bag, trajectory.observation_points)
+    log.wall_time_s = wall_time
+    log.extra['realtime'] = monitor.values.get(f'{contract.NAMESPACE}/simulator', {})
+    return log
+
+
 def run(args: argparse.Namespace) -> int:
     """Fly the scenario closed loop for the chosen controllers; write the run directory."""
-    if not args.in_process:
-        raise ConfigError('the ROS 2 node graph is not part of this release yet; '
-                          'add --in-process to run the same cores in one process')
     scenario = _scenario_from(args)
     vehicle = scenario.load_vehicle()
     out = Path(args.out) if args.out else default_run_directory(scenario)
@@ -100,14 +160,19 @@ def run(args: argparse.Namespace) -> int:
                TimeRemainingColumn())
     with Progress(*columns, console=console, disable=args.quiet) as progress:
         for kind, config in controller_configs.items():
-            task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
-            clock = time.perf_counter()
+            if args.in_process:
+                task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
+                clock = time.perf_counter()
 
-            def report(t: float, task: int = task, clock: float = clock) -> None:
-                factor = t / max(time.perf_counter() - clock, 1e-9)
-                progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
+                def report(t: float, task: int = task, clock: float = clock) -> None:
+                    factor = t / max(time.perf_counter() - clock, 1e-9)
+                    progress.update(task, completed=t,
+                                    status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
-            logs[kind] = run_closed_loop(scenario, config, observer_config, report)
+                logs[kind] = run_closed_loop(scenario, config, observer_config, report)
+            else:
+                logs[kind] = _run_graph(args, scenario, out, kind, observer_config, config,
+                                        progress)
             logs[kind].save(out / f'{kind}.npz')
     metrics = metrics_document(scenario, logs, vehicle)
     path = write_metrics(out, metrics)
@@ -127,6 +192,14 @@ def build_parser() -> argparse.ArgumentParser:
     closed_loop = commands.add_parser('run', help='fly a scenario closed loop with SMC and/or USMC')
     closed_loop.add_argument('--in-process', action='store_true',
                              help='run the cores in this process (no ROS), as the graph would')
+    closed_loop.add_argument('--compose', action='store_true',
+                             help='the four nodes of the loop in one process (EventsExecutor)')
+    closed_loop.add_argument('--realtime', action='store_true',
+                             help='pace the simulator by the wall clock (default: lockstep)')
+    closed_loop.add_argument('--domain-id', type=int,
+                             help='ROS domain id of the graph (default: from the process id)')
+    closed_loop.add_argument('--timeout', type=float,
+                             help='stop the graph if it has not finished after this many s')
     closed_loop.add_argument('--controller', choices=sorted(CONTROLLERS), default='both')
     closed_loop.add_argument('--scenario', default='paper', help='packaged name or YAML path')
     closed_loop.add_argument('--duration', type=float, help='override duration_s, s')
@@ -144,9 +217,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.handler(args))
-    except (ConfigError, PlantDivergedError) as exc:
+    except (ConfigError, PlantDivergedError, BagError) as exc:
         print(f'airship-sil: error: {exc}', file=sys.stderr)
         return 2
+    except GraphError as exc:
+        print(f'airship-sil: error: {exc}', file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print('airship-sil: interrupted', file=sys.stderr)
         return 130

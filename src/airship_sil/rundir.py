@@ -32,14 +32,14 @@ def default_run_directory(scenario: Scenario, root: Path = Path('runs')) -> Path
     return root / f'{scenario.name}-{stamp}'
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """Dataclasses, tuples and numpy scalars as plain YAML/JSON data."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, (list, tuple)):
-        return [_plain(item) for item in value]
+        return [plain(item) for item in value]
     if isinstance(value, dict):
-        return {key: _plain(item) for key, item in value.items()}
+        return {key: plain(item) for key, item in value.items()}
     return value.item() if hasattr(value, 'item') else value
 
 
@@ -47,8 +47,8 @@ def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, 
                      argv: list[str]) -> None:
     """Write the resolved scenario, the nodes' resolved ROS parameters and run.json."""
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / 'scenario.yaml').write_text(yaml.safe_dump(_plain(scenario), sort_keys=False))
-    nodes = {node: {'ros__parameters': _plain(config)} for node, config in parameters.items()}
+    (directory / 'scenario.yaml').write_text(yaml.safe_dump(plain(scenario), sort_keys=False))
+    nodes = {node: {'ros__parameters': plain(config)} for node, config in parameters.items()}
     (directory / 'parameters.yaml').write_text(yaml.safe_dump(nodes, sort_keys=False))
     record = {
         'scenario': scenario.name,
@@ -69,4 +69,4 @@ def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
     return path
 
 
-__all__ = ['default_run_directory', 'project_revision', 'write_metrics', 'write_run_record']
+__all__ = ['default_run_directory', 'plain', 'project_revision', 'write_metrics', 'write_run_record']

@@ -58,9 +58,11 @@ def test_actuators_lumped_uncertainty_wrench_state_and_reference_round_trip() ->
                                              np.array([True, False, False, False, False, True]))
     assert state.controller == 'usmc' and list(state.saturated) == [True, False, False, False, False, True]
     assert state.desired_pose[2] == 50.0 and state.desired_pose[5] == pytest.approx(np.pi / 2)
-    _, s_back, e_back = convert.controller_state_arrays(state)
+    _, s_back, e_back, eta_d_back, saturated_back = convert.controller_state_arrays(state)
     np.testing.assert_allclose(s_back, s)
     np.testing.assert_allclose(e_back, e)
+    np.testing.assert_allclose(eta_d_back, [1, 2, -50, 0, 0, 0], atol=1e-12)
+    np.testing.assert_array_equal(saturated_back, [1, 0, 0, 0, 0, 1])
 
     eta_d = np.array([10.0, 20.0, -50.0, 0.0, 0.0, 0.7])
     rates = np.array([4.0, 3.0, 0.0, 0.0, 0.0, 0.1])

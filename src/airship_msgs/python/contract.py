@@ -6,7 +6,9 @@ vehicle namespace (`/airship` by default) unless they start with '/'.
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
+from typing import Any
 
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
@@ -17,9 +19,13 @@ NAMESPACE = '/airship'
 ODOM_FRAME = 'odom'
 BASE_LINK_FRAME = 'base_link'
 
-#: The lockstep loop: every message of every step is delivered, in order.
+#: The lockstep loop: every message of every step is delivered, in order. The depth lets the
+#: recorder fall up to one second (500 steps) behind without losing a message.
 LOCKSTEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                          depth=10, durability=DurabilityPolicy.VOLATILE)
+                          depth=500, durability=DurabilityPolicy.VOLATILE)
+#: The recorder: reliable, and deep enough to hold two seconds of every topic.
+RECORDER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                          depth=1000, durability=DurabilityPolicy.VOLATILE)
 #: Inputs from a real vehicle: best effort, newest first.
 SENSOR_QOS = qos_profile_sensor_data
 
@@ -33,6 +39,11 @@ class Topic:
     type_name: str
     description: str
     truth: bool = False
+
+    def message_class(self) -> Any:
+        """The rclpy message class of `type_name`."""
+        package, _, name = self.type_name.split('/')
+        return getattr(importlib.import_module(f'{package}.msg'), name)
 
     def resolved(self, namespace: str = NAMESPACE) -> str:
         """Fully qualified name under `namespace`."""

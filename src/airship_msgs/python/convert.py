@@ -35,6 +35,11 @@ def seconds(time: Time) -> float:
     return time.sec + time.nanosec / NANOSECONDS
 
 
+def stamp_ns(time: Time) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds (exact: how stamps are compared)."""
+    return time.sec * NANOSECONDS + time.nanosec
+
+
 def clock_message(t_s: float) -> Clock:
     """/clock at sim time t_s."""
     return Clock(clock=stamp(t_s))
@@ -165,10 +170,16 @@ def controller_state_message(t_s: float, kind: str, sliding_surface: np.ndarray,
     return message
 
 
-def controller_state_arrays(message: ControllerState) -> tuple[float, np.ndarray, np.ndarray]:
-    """(t_s, sliding surface, tracking error), both back in the NED/FRD convention."""
+def controller_state_arrays(message: ControllerState
+                            ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t_s, sliding surface, tracking error, desired pose eta_d, saturation flags as 0/1), back
+    in the NED/FRD convention."""
+    pose = np.asarray(message.desired_pose, dtype=float)
+    eta_d = np.concatenate([position_enu_to_ned(pose[:3]),
+                            [pose[3], -pose[4], yaw_enu_from_ned(pose[5])]])   # its own inverse
     return (seconds(message.header.stamp), dof_ned_to_enu(np.array(message.sliding_surface)),
-            dof_ned_to_enu(np.array(message.tracking_error)))
+            dof_ned_to_enu(np.array(message.tracking_error)), eta_d,
+            np.asarray(message.saturated, dtype=float))
 
 
 def reference_message(t_s: float, eta: np.ndarray, eta_dot: np.ndarray,

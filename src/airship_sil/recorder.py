@@ -1,0 +1,88 @@
+"""The recorder node: raw CDR subscriptions to every topic of the contract into one bag.
+
+Messages are stamped with their own sim time; the bag is flushed at least once per second of
+sim time (a crash loses at most that) and closed properly on SIGINT/SIGTERM, after the messages
+already delivered have been written. Lost messages (the middleware's message-lost events) are
+counted per topic and written into the bag's metadata. Parameters: `bag` (directory to create),
+`flush_period_s` (sim time, default 1.0).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
+from rclpy.executors import Executor
+
+from airship_msgs import contract
+from airship_sil.bag import BagWriter, leading_stamp_ns
+from airship_sim.config import ConfigError
+from airship_sim.ros_node import Diagnostics, GraphNode, run
+
+
+class RecorderNode(GraphNode):
+    """Subscribes every contract topic (raw) and writes what arrives."""
+
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        if 'bag' not in self.settings:
+            raise ConfigError('recorder: parameter bag (the bag directory to create) is required')
+        bag = Path(self.settings['bag'])
+        if bag.exists():
+            raise ConfigError(f'recorder: bag {bag} exists already; give a new directory')
+        self._flush_ns = round(float(self.settings.get('flush_period_s', 1.0)) * 1e9)
+        topics = {topic.resolved(): topic for topic in contract.TOPICS}
+        self.bag = BagWriter(bag, {name: topic.type_name for name, topic in topics.items()})
+        self.lost = dict.fromkeys(topics, 0)
+        self._closed = False
+        self._next_flush_ns = self._flush_ns
+        self._last_receive = time.monotonic()
+        for name, topic in topics.items():
+            self.create_subscription(
+                topic.message_class(), name, lambda cdr, name=name: self._on_message(name, cdr),
+                contract.RECORDER_QOS, raw=True,
+                event_callbacks=SubscriptionEventCallbacks(
+                    message_lost=lambda info, name=name: self._on_lost(name, info)))
+        self._diagnostics = Diagnostics(self)
+
+    def _on_message(self, topic: str, cdr: bytes) -> None:
+        stamp_ns = leading_stamp_ns(cdr)
+        self.bag.write(topic, stamp_ns, cdr)
+        self._last_receive = time.monotonic()
+        if stamp_ns >= self._next_flush_ns:
+            self.bag.flush()
+            self._next_flush_ns = stamp_ns + self._flush_ns
+            self._diagnostics.maybe_publish(stamp_ns, {
+                'messages': sum(self.bag.counts.values()), 'lost': sum(self.lost.values())})
+
+    def _on_lost(self, topic: str, info: QoSMessageLostInfo) -> None:
+        self.lost[topic] += info.total_count_change
+
+    def before_exit(self, executor: Executor) -> None:
+        """Write what the middleware has already delivered (until 0.3 s without a message, at
+        most 10 s)."""
+        deadline = time.monotonic() + 10.0
+        self._last_receive = time.monotonic()
+        while time.monotonic() - self._last_receive < 0.3 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+
+    def destroy_node(self) -> None:
+        """Close the bag (also after an error) with the counts of lost messages in its metadata."""
+        if not self._closed:
+            self._closed = True
+            self.bag.close({'airship_sil.lost_messages': json.dumps(self.lost)})
+            self.get_logger().info(f'{self.bag.path}: {sum(self.bag.counts.values())} messages, '
+                                   f'{sum(self.lost.values())} lost')
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry: `python -m airship_sil.recorder --ros-args -p bag:=DIR`."""
+    return run(lambda: [RecorderNode()], args if args is not None else sys.argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
