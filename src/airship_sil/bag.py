@@ -94,7 +94,8 @@ def read_run(path: Path, observation_points: dict[str, float],
              namespace: str = contract.NAMESPACE) -> RunLog:
     """The signals of one recorded run, one row per step of truth/odom, in the cores' frames
     (converted back through airship_msgs.convert, the same functions the nodes use). Steps a
-    topic lacks are NaN; `extra['missing_steps']` counts them per topic."""
+    topic lacks are NaN; `extra['missing_steps']` counts them per topic; `extra['diagnostics']`
+    holds the last /diagnostics values of each node."""
     from rclpy.serialization import deserialize_message
 
     def rows(topic: contract.Topic) -> tuple[np.ndarray, list[Any]]:
@@ -163,8 +164,13 @@ def read_run(path: Path, observation_points: dict[str, float],
         fill(contract.APPLIED, lambda m: {'applied': convert.actuator_array(m)[1]})
         fill(contract.WRENCH, lambda m: {'wrench': convert.wrench_array(m)[1]})
         fill(contract.CONTROLLER_STATE, controller_state)
+        diagnostics: dict[str, dict[str, str]] = {}
+        for array in rows(contract.DIAGNOSTICS)[1]:
+            for status in array.status:
+                diagnostics[status.name] = {item.key: item.value for item in status.values}
     finally:
         reader.close()
     log = RunLog(kind, signals, observation_points)
     log.extra['missing_steps'] = missing
+    log.extra['diagnostics'] = diagnostics      # the last status of each node
     return log

@@ -28,6 +28,7 @@ from airship_sim.config import ConfigError
 from airship_sim.plant import Plant, PlantDivergedError
 from airship_sim.scenario import Scenario, load_scenario
 
+REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
 
 
@@ -131,15 +132,18 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
 
     try:
         graph.start()
-        wall_time = graph.wait(report, timeout_s=args.timeout)
+        wall_time = graph.wait(report, timeout_s=args.timeout)   # includes the start
         graph.finish()
     finally:
         graph.stop()
         monitor.close()
     trajectory = make_trajectory(scenario.trajectory)
     log = read_run(bag, trajectory.observation_points)
-    log.wall_time_s = wall_time
-    log.extra['realtime'] = monitor.values.get(f'{contract.NAMESPACE}/simulator', {})
+    simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})
+    log.wall_time_s = float(simulator.get('wall_time_s', wall_time))    # the loop, not startup
+    if args.realtime:
+        log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
+                                 if key in simulator}
     return log
 
 

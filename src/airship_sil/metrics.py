@@ -109,6 +109,8 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
         'control_effort_rms': dict(zip(ACTUATOR_NAMES, map(float, np.sqrt(np.mean(log['command']**2, axis=0))))),
         'thrust_impulse_N_s': float(np.sum(log['command'][:, 0]) * scenario.step_s),
         'observer_covariance_resets': log.covariance_resets,
+        # From bags only: steps a topic lacks; real-time mode: missed deadlines, latency (ms).
+        **{key: log.extra[key] for key in ('missing_steps', 'realtime') if key in log.extra},
     }
 
 

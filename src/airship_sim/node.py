@@ -53,6 +53,7 @@ class SimulatorNode(GraphNode):
         self._held = np.zeros(6)                         # real time: thrust off until commanded
         self._answered = False
         self._published_at = 0.0
+        self._started_at = 0.0
         self._latencies_s: list[float] = []
         self._missed_deadlines = 0
         extra = self.extra_subscribers
@@ -68,6 +69,7 @@ class SimulatorNode(GraphNode):
             f'{" in real time" if self.realtime else ""}')
         if self.realtime:
             self.create_timer(self.scenario.step_s, self._on_tick)
+        self._started_at = time.monotonic()
         self._publish_step()
 
     def _publish_step(self) -> None:
@@ -88,6 +90,7 @@ class SimulatorNode(GraphNode):
         if not (force or self._diagnostics.due(stamp_ns)):
             return
         values: dict[str, object] = {'step': self.plant.k, 'sim_time_s': f'{self.plant.t:.3f}',
+                                     'wall_time_s': f'{time.monotonic() - self._started_at:.3f}',
                                      'ignored_commands': self._ignored_commands}
         if self.realtime:
             latencies = np.array(self._latencies_s or [np.nan]) * 1e3

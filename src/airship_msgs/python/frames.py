@@ -3,13 +3,14 @@
 This module is the one place where frames change. The cores use eta = [x, y, z, phi, theta,
 psi] (NED position m, ZYX Euler angles rad, body FRD -> NED) and body vectors in FRD; topics use
 ENU positions in `odom`, quaternions of base_link (FLU) in `odom`, and body vectors in FLU.
-Pure numpy/scipy: no ROS import.
+Pure numpy: no ROS import.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 #: NED <-> ENU axes (its own inverse): (north, east, down) -> (east, north, up).
 NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -35,18 +36,49 @@ def body_frd_to_flu(vector_frd: np.ndarray) -> np.ndarray:
 body_flu_to_frd = body_frd_to_flu
 
 
+_SQRT_HALF = math.sqrt(0.5)
+
+
+def _multiply(a: tuple[float, float, float, float], b: tuple[float, float, float, float]
+              ) -> tuple[float, float, float, float]:
+    """Hamilton product of (x, y, z, w) quaternions."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+#: NED_ENU as a quaternion (half turn about (1, 1, 0)/sqrt 2) and FRD_FLU (half turn about x).
+_Q_NED_ENU = (_SQRT_HALF, _SQRT_HALF, 0.0, 0.0)
+_Q_FRD_FLU = (1.0, 0.0, 0.0, 0.0)
+
+
 def quaternion_from_euler_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Orientation of base_link (FLU) in ENU, as (x, y, z, w), from ZYX Euler angles (rad) of
-    FRD in NED."""
-    r_ned_frd = Rotation.from_euler('ZYX', [psi, theta, phi]).as_matrix()
-    return Rotation.from_matrix(NED_ENU @ r_ned_frd @ FRD_FLU).as_quat()
+    """Orientation of base_link (FLU) in ENU, as (x, y, z, w) with w >= 0, from ZYX Euler angles
+    (rad) of FRD in NED: q_enu_flu = q(NED_ENU) q_ned_frd(psi, theta, phi) q(FRD_FLU)."""
+    cr, sr = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    cp, sp = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cy, sy = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    q_ned_frd = (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                 cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+    q = np.array(_multiply(_multiply(_Q_NED_ENU, q_ned_frd), _Q_FRD_FLU))
+    return -q if q[3] < 0.0 else q
 
 
 def euler_ned_from_quaternion(quaternion_xyzw: np.ndarray) -> np.ndarray:
     """ZYX Euler angles [phi, theta, psi] (rad) of FRD in NED from a base_link-in-ENU (x, y, z, w)
     quaternion (normalised here)."""
-    r_enu_flu = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float)).as_matrix()
-    psi, theta, phi = Rotation.from_matrix(NED_ENU @ r_enu_flu @ FRD_FLU).as_euler('ZYX')
+    x, y, z, w = (float(value) for value in quaternion_xyzw)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    q = (x / norm, y / norm, z / norm, w / norm)
+    inverse_p = (-_Q_NED_ENU[0], -_Q_NED_ENU[1], 0.0, 0.0)     # conjugates (w = 0)
+    inverse_f = (-1.0, 0.0, 0.0, 0.0)
+    x, y, z, w = _multiply(_multiply(inverse_p, q), inverse_f)
+    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    theta = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return np.array([phi, theta, psi])
 
 
