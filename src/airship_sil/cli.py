@@ -23,7 +23,7 @@ from airship_sil.bag import BagError
 from airship_sil.graph import GraphError
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
-from airship_sil.rundir import plain, default_run_directory, write_metrics, write_run_record
+from airship_sil.rundir import default_run_directory, write_metrics, write_run_record
 from airship_sim.config import ConfigError
 from airship_sim.plant import Plant, PlantDivergedError
 from airship_sim.scenario import Scenario, load_scenario
@@ -86,44 +86,26 @@ def summary_table(metrics: dict) -> Table:
     return table
 
 
-def _graph_parameters(args: argparse.Namespace, scenario: Scenario, kind: str,
-                      observer_config: object, controller_config: object, bag: Path
-                      ) -> dict[str, dict[str, object]]:
-    """The resolved ROS parameters of every node of one graph run."""
-    graph = {'await_recorder': True}
-    source = Path(args.scenario)
-    scenario_source = str(source.resolve()) if source.is_file() else str(args.scenario)
-    simulator = {'scenario': scenario_source, 'duration_s': scenario.duration_s,
-                 'seed': scenario.seed, 'realtime': bool(args.realtime)}
-    return {
-        'simulator': {**graph, **simulator},
-        'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
-        'controller': {**graph, 'vehicle': str(scenario.vehicle), **plain(controller_config)},
-        'trajectory_generator': {**graph, 'scenario': scenario_source},
-        'recorder': {'bag': str(bag)},
-    }
-
-
 def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: str,
                observer_config: object, controller_config: object, progress: Progress) -> RunLog:
     """One graph run for controller `kind`: its processes, bag and signals (read from the bag)."""
     from airship_sil.bag import read_run
-    from airship_sil.graph import DiagnosticsMonitor, Graph, parameter_file
+    from airship_sil.graph import Graph, GraphListener, graph_parameters, parameter_file
 
     directory = out / kind
     directory.mkdir(parents=True, exist_ok=True)
     bag = directory / 'bag'
-    parameters = parameter_file(directory / 'ros_parameters.yaml', _graph_parameters(
-        args, scenario, kind, observer_config, controller_config, bag))
+    parameters = parameter_file(directory / 'ros_parameters.yaml', graph_parameters(
+        args.scenario, scenario, observer_config, controller_config, bag, realtime=args.realtime))
     domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
     graph = Graph(directory, parameters, domain_id, compose=args.compose)
-    monitor = DiagnosticsMonitor(domain_id)
+    monitor = GraphListener(domain_id)
     task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
     clock: list[float] = []
 
     def report() -> None:
         monitor.poll()
-        status = monitor.values.get(f'{contract.NAMESPACE}/simulator', {})
+        status = monitor.status('simulator')
         if 'sim_time_s' in status:
             t = float(status['sim_time_s'])
             clock.append(clock[0] if clock else time.monotonic())
@@ -139,7 +121,7 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
         monitor.close()
     trajectory = make_trajectory(scenario.trajectory)
     log = read_run(bag, trajectory.observation_points)
-    simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})
+    simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})   # last status
     log.wall_time_s = float(simulator.get('wall_time_s', wall_time))    # the loop, not startup
     if args.realtime:
         log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
@@ -185,6 +167,18 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def recover_bag(args: argparse.Namespace) -> int:
+    """Copy what a killed recorder left into a new, readable bag."""
+    from airship_sil.recover import recover
+
+    out = Path(args.out) if args.out else Path(f'{Path(args.bag).resolve()}-recovered')
+    recovery = recover(Path(args.bag), out)
+    print(f'{out}: recovered {recovery.total} messages ({recovery.ended_by})')
+    for topic, count in sorted(recovery.messages.items()):
+        print(f'  {topic}: {count}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='airship-sil', description=__doc__)
     commands = parser.add_subparsers(dest='command', required=True)
@@ -213,6 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
     closed_loop.add_argument('--observer-params', help='ROS parameter file of the observer')
     closed_loop.add_argument('--quiet', action='store_true', help='no progress display')
     closed_loop.set_defaults(handler=run)
+    salvage = commands.add_parser('recover', help='rescue the messages of a bag whose recorder was killed')
+    salvage.add_argument('bag', help='bag directory (or its .mcap file)')
+    salvage.add_argument('--out', help='new bag directory (default BAG-recovered)')
+    salvage.set_defaults(handler=recover_bag)
     return parser
 
 

@@ -167,33 +167,68 @@ class Graph:
                 process.popen.wait()
 
 
-class DiagnosticsMonitor:
-    """A listener on the graph's /diagnostics (its own rclpy context): the latest values of
-    each node's status, e.g. the simulator's sim time for the progress display."""
+class GraphListener:
+    """A listener on a graph (its own rclpy context): the latest /diagnostics values of each
+    node, for the progress display, and, if asked, the latest /clock stamp (ns)."""
 
-    def __init__(self, domain_id: int) -> None:
+    def __init__(self, domain_id: int, clock: bool = False) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
 
         os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=domain_id)
-        self._node = rclpy.create_node('runner', namespace=contract.NAMESPACE, context=self._context)
+        self._node = rclpy.create_node('listener', namespace=contract.NAMESPACE,
+                                       context=self._context)
         self._node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name, self._on_array, 10)
+        if clock:
+            self._node.create_subscription(Clock, contract.CLOCK.name, self._on_clock,
+                                           contract.LOCKSTEP_QOS)
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
         self.values: dict[str, dict[str, str]] = {}
+        self.clock_ns: int | None = None
 
     def _on_array(self, array: Any) -> None:
         for status in array.status:
             self.values[status.name] = {item.key: item.value for item in status.values}
 
-    def poll(self) -> None:
-        """Take whatever has arrived, without blocking."""
-        self._executor.spin_once(timeout_sec=0.0)
+    def _on_clock(self, message: Any) -> None:
+        self.clock_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+
+    def status(self, node: str) -> dict[str, str]:
+        """The latest diagnostics values of `node` (name under the vehicle namespace)."""
+        return self.values.get(f'{contract.NAMESPACE}/{node}', {})
+
+    def poll(self, timeout_s: float = 0.0, callbacks: int = 100) -> None:
+        """Run up to `callbacks` callbacks of what has arrived, waiting at most `timeout_s`."""
+        self._executor.spin_once(timeout_sec=timeout_s)
+        for _ in range(callbacks - 1):
+            self._executor.spin_once(timeout_sec=0.0)
 
     def close(self) -> None:
         self._executor.shutdown()
         self._node.destroy_node()
         self._context.try_shutdown()
+
+
+def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
+                     controller_config: Any, bag: Path, *, realtime: bool = False
+                     ) -> dict[str, dict[str, Any]]:
+    """The resolved ROS parameters of every node of one graph run (scenario_source: packaged
+    name or path; the configs are the validated dataclasses)."""
+    from airship_sil.rundir import plain
+
+    graph = {'await_recorder': True}
+    source = Path(scenario_source)
+    scenario_source = str(source.resolve()) if source.is_file() else str(scenario_source)
+    return {
+        'simulator': {**graph, 'scenario': scenario_source, 'duration_s': scenario.duration_s,
+                      'seed': scenario.seed, 'realtime': realtime},
+        'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
+        'controller': {**graph, 'vehicle': str(scenario.vehicle), **plain(controller_config)},
+        'trajectory_generator': {**graph, 'scenario': scenario_source},
+        'recorder': {'bag': str(bag)},
+    }

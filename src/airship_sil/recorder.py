@@ -1,10 +1,12 @@
 """The recorder node: raw CDR subscriptions to every topic of the contract into one bag.
 
-Messages are stamped with their own sim time; the bag is flushed at least once per second of
-sim time (a crash loses at most that) and closed properly on SIGINT/SIGTERM, after the messages
-already delivered have been written. Lost messages (the middleware's message-lost events) are
-counted per topic and written into the bag's metadata. Parameters: `bag` (directory to create),
-`flush_period_s` (sim time, default 1.0).
+Messages are stamped with their own sim time; the bag is flushed every `flush_period_s` of sim
+time (default 0.02 s: a crash of the recorder loses at most that) and whenever the stream has
+paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses nothing), and
+closed properly on
+SIGINT/SIGTERM after the messages already delivered have been written. Lost messages (the
+middleware's message-lost events) are counted per topic and written into the bag's metadata.
+Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`.
 """
 
 from __future__ import annotations
@@ -33,7 +35,10 @@ class RecorderNode(GraphNode):
         bag = Path(self.settings['bag'])
         if bag.exists():
             raise ConfigError(f'recorder: bag {bag} exists already; give a new directory')
-        self._flush_ns = round(float(self.settings.get('flush_period_s', 1.0)) * 1e9)
+        flush_period_s = float(self.settings.get('flush_period_s', 0.02))
+        if not 0.0 < flush_period_s <= 1.0:
+            raise ConfigError(f'recorder: flush_period_s is {flush_period_s}; allowed: 0 < s <= 1')
+        self._flush_ns = round(flush_period_s * 1e9)
         topics = {topic.resolved(): topic for topic in contract.TOPICS}
         self.bag = BagWriter(bag, {name: topic.type_name for name, topic in topics.items()})
         self.lost = dict.fromkeys(topics, 0)
@@ -47,6 +52,13 @@ class RecorderNode(GraphNode):
                 event_callbacks=SubscriptionEventCallbacks(
                     message_lost=lambda info, name=name: self._on_lost(name, info)))
         self._diagnostics = Diagnostics(self)
+        self._idle_flush_s = float(self.settings.get('idle_flush_s', 0.25))
+        if self._idle_flush_s > 0.0:
+            self.create_timer(self._idle_flush_s, self._flush_when_idle)
+
+    def _flush_when_idle(self) -> None:
+        if time.monotonic() - self._last_receive >= self._idle_flush_s:
+            self.bag.flush()
 
     def _on_message(self, topic: str, cdr: bytes) -> None:
         stamp_ns = leading_stamp_ns(cdr)

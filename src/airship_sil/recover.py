@@ -1,0 +1,73 @@
+"""Recovery of a bag whose recorder was killed: its MCAP file has no summary section and may end
+mid-record, so rosbags refuses it; MCAP's stream reader still reads every complete chunk.
+
+`airship-sil recover BAG --out NEW_BAG` writes the messages found into a new, closed bag.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+
+from airship_sil.bag import BagError, BagWriter
+
+
+@dataclass
+class Recovery:
+    """What a recovery found: messages per topic, and why the stream ended."""
+
+    messages: dict[str, int] = field(default_factory=dict)
+    ended_by: str = 'end of file'
+
+    @property
+    def total(self) -> int:
+        return sum(self.messages.values())
+
+
+def mcap_file(bag: Path) -> Path:
+    """The .mcap file of a bag directory (or the file itself)."""
+    bag = Path(bag)
+    if bag.is_file():
+        return bag
+    files = sorted(bag.glob('*.mcap'))
+    if not files:
+        raise BagError(f'{bag}: no .mcap file to recover')
+    return files[0]
+
+
+def recover(bag: Path, out: Path) -> Recovery:
+    """Copy every complete message of `bag` into the new bag `out`."""
+    source = mcap_file(bag)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    pending: list[Message] = []
+    recovery = Recovery()
+    with source.open('rb') as stream:
+        try:
+            for record in StreamReader(stream, skip_magic=False).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    pending.append(record)
+        except (McapError, EOFError, ValueError, OSError, struct.error) as exc:   # the cut-off tail
+            recovery.ended_by = f'{type(exc).__name__}: {exc}'.rstrip(': ')
+    if not channels:
+        raise BagError(f'{source}: no channel definitions found; nothing can be recovered')
+    topics = {channel.topic: schemas[channel.schema_id].name for channel in channels.values()}
+    writer = BagWriter(out, topics)
+    try:
+        for message in pending:
+            channel = channels.get(message.channel_id)
+            if channel is not None:
+                writer.write(channel.topic, message.log_time, message.data)
+    finally:
+        writer.close({'airship_sil.recovered_from': str(source)})
+    recovery.messages = {topic: count for topic, count in writer.counts.items()}
+    return recovery

@@ -1,0 +1,63 @@
+"""Fixtures of the graph's integration tests: graphs on domain ids of their own, always stopped."""
+
+from __future__ import annotations
+
+import itertools
+import os
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from airship_controller.smc import load_controller_config
+from airship_estimator.ukf import load_observer_config
+from airship_sil.graph import Graph, graph_parameters, parameter_file
+from airship_sim.scenario import load_scenario
+
+GUST = Path(__file__).with_name('gust.yaml')
+#: Domain ids 100-219: 8 per test session, the block chosen by the process id, so that two
+#: sessions on one machine do not meet (discovery is limited to localhost anyway).
+_DOMAIN_IDS = itertools.count(100 + (os.getpid() % 15) * 8)
+
+
+def next_domain_id() -> int:
+    return next(_DOMAIN_IDS)
+
+
+StartGraph = Callable[..., Graph]
+
+
+def _starter(root: Path, graphs: list[Graph]) -> StartGraph:
+    def start(name: str, *, duration_s: float, kind: str = 'usmc', compose: bool = False,
+              seed: int = 0, scenario: str | Path = GUST,
+              recorder: dict[str, object] | None = None) -> Graph:
+        directory = root / name
+        directory.mkdir(parents=True)
+        loaded = load_scenario(scenario, duration_s=duration_s, seed=seed)
+        parameters = graph_parameters(str(scenario), loaded, load_observer_config(),
+                                      load_controller_config(kind=kind), directory / 'bag')
+        parameters['recorder'].update(recorder or {})
+        graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
+                      next_domain_id(), compose=compose)
+        graphs.append(graph)
+        graph.start()
+        return graph
+    return start
+
+
+@pytest.fixture
+def start_graph(tmp_path: Path) -> Iterator[StartGraph]:
+    """start_graph(name, duration_s=..., kind=..., compose=...) -> a running Graph; every
+    process is stopped at teardown."""
+    graphs: list[Graph] = []
+    yield _starter(tmp_path, graphs)
+    for graph in graphs:
+        graph.stop()
+
+
+@pytest.fixture(scope='module')
+def start_module_graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[StartGraph]:
+    graphs: list[Graph] = []
+    yield _starter(tmp_path_factory.mktemp('graphs'), graphs)
+    for graph in graphs:
+        graph.stop()

@@ -1,0 +1,72 @@
+"""The graph when something dies: the runner stops the rest, and the bag can be read."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import pytest
+from rosbags.rosbag2 import Reader
+
+from airship_msgs import contract
+from airship_sil.graph import GraphError, GraphListener
+from airship_sil.recover import recover
+
+STEP_NS = 2_000_000
+LOOP_TOPICS = len(contract.TOPICS) - 1            # all but /diagnostics: one message per step
+
+
+def wait_for_sim_time(graph, listener: GraphListener, t_s: float, timeout_s: float = 120) -> None:
+    deadline = time.monotonic() + timeout_s
+    while (listener.clock_ns or 0) < t_s * 1e9:
+        assert time.monotonic() < deadline, 'the graph did not get going'
+        assert graph.failed() is None, graph.failed().last_lines()
+        listener.poll(timeout_s=0.05, callbacks=500)
+
+
+def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> None:
+    graph = start_graph('killed_controller', duration_s=30.0)
+    listener = GraphListener(graph.domain_id, clock=True)
+    try:
+        wait_for_sim_time(graph, listener, 1.0)
+    finally:
+        listener.close()
+    graph.processes['controller'].popen.kill()
+    killed = time.monotonic()
+    with pytest.raises(GraphError, match='node controller exited with code -9') as error:
+        graph.wait(timeout_s=60)
+    assert time.monotonic() - killed <= 2.5           # 2 s to stop, plus one 50 ms poll
+    assert all(process.popen.poll() is not None for process in graph.processes.values())
+    assert 'Last lines of' in str(error.value)
+    with Reader(graph.directory / 'bag') as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts[contract.ODOM.resolved()] >= 500     # at least the first second
+
+
+def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, tmp_path) -> None:
+    """The loop is frozen first (SIGSTOP) so that what was published before the kill is known
+    exactly and has reached the recorder; the idle flush is off, so what the recorder holds in
+    memory (up to one flush period) is lost as in a crash mid-stream."""
+    graph = start_graph('killed_recorder', duration_s=30.0, recorder={'idle_flush_s': 0.0})
+    listener = GraphListener(graph.domain_id, clock=True)
+    simulator = graph.processes['simulator'].popen
+    try:
+        wait_for_sim_time(graph, listener, 4.0)
+        simulator.send_signal(signal.SIGSTOP)
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            listener.poll(timeout_s=0.05, callbacks=500)
+        published_steps = listener.clock_ns // STEP_NS + 1
+        graph.processes['recorder'].popen.send_signal(signal.SIGKILL)
+    finally:
+        simulator.send_signal(signal.SIGCONT)
+        listener.close()
+    with pytest.raises(GraphError, match='node recorder exited'):
+        graph.wait(timeout_s=60)
+    with pytest.raises(Exception):
+        Reader(graph.directory / 'bag').open()         # no summary: rosbags refuses it
+    recovery = recover(graph.directory / 'bag', tmp_path / 'recovered')
+    loop_messages = recovery.total - recovery.messages[contract.DIAGNOSTICS.resolved()]
+    assert loop_messages >= 0.99 * published_steps * LOOP_TOPICS, (loop_messages, published_steps)
+    with Reader(tmp_path / 'recovered') as reader:
+        assert reader.message_count == recovery.total
