@@ -8,6 +8,7 @@ a message's sim time is read from its first eight bytes after the CDR encapsulat
 
 from __future__ import annotations
 
+import json
 import struct
 import sys
 from collections.abc import Callable
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 from rosbags.typesys.store import Typestore
@@ -85,6 +87,23 @@ class BagError(Exception):
     """A bag that cannot be read as a run of the graph; the message names the problem."""
 
 
+#: The bag metadata key (custom data) holding the run's scenario, seed and controller (JSON).
+RUN_METADATA_KEY = 'airship_sil.run'
+
+
+def bag_metadata(path: Path) -> dict[str, Any]:
+    """The run description the runner stored in the bag's metadata.yaml ({} if none)."""
+    metadata = Path(path) / 'metadata.yaml'
+    if not metadata.is_file():
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml); a bag whose recorder was '
+                       'killed can be rescued with `airship-sil recover`')
+    try:
+        information = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
+        return json.loads((information.get('custom_data') or {}).get(RUN_METADATA_KEY, '{}'))
+    except (yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        raise BagError(f'{metadata}: unreadable bag metadata ({exc})') from None
+
+
 def _topic_rows(reader: Reader, topic: str) -> list[tuple[int, bytes]]:
     connections = [c for c in reader.connections if c.topic == topic]
     return [(leading_stamp_ns(raw), raw) for _, _, raw in reader.messages(connections=connections)]
@@ -104,8 +123,8 @@ def read_run(path: Path, observation_points: dict[str, float],
         return (np.array([ns for ns, _ in items], dtype=np.int64),
                 [deserialize_message(raw, message_class) for _, raw in items])
 
-    reader = Reader(Path(path))
     try:
+        reader = Reader(Path(path))
         reader.open()
     except Exception as exc:                                  # rosbags raises several kinds
         raise BagError(f'{path}: cannot open the bag ({exc})') from exc
@@ -171,6 +190,8 @@ def read_run(path: Path, observation_points: dict[str, float],
     finally:
         reader.close()
     log = RunLog(kind, signals, observation_points)
+    loop_wall_time = diagnostics.get(f'{namespace}/simulator', {}).get('wall_time_s')
+    log.wall_time_s = float(loop_wall_time) if loop_wall_time is not None else 0.0
     log.extra['missing_steps'] = missing
     log.extra['diagnostics'] = diagnostics      # the last status of each node
     return log

@@ -19,11 +19,11 @@ from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
 from airship_controller.trajectory import make_trajectory
 from airship_msgs import contract
+from airship_sil.analysis import analyse, write_analysis
 from airship_sil.bag import BagError
 from airship_sil.graph import GraphError
 from airship_sil.loop import RunLog, run_closed_loop
-from airship_sil.metrics import metrics_document
-from airship_sil.rundir import default_run_directory, write_metrics, write_run_record
+from airship_sil.rundir import default_run_directory, write_run_record
 from airship_sim.config import ConfigError
 from airship_sim.plant import Plant, PlantDivergedError
 from airship_sim.scenario import Scenario, load_scenario
@@ -114,7 +114,7 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
 
     try:
         graph.start()
-        wall_time = graph.wait(report, timeout_s=args.timeout)   # includes the start
+        graph.wait(report, timeout_s=args.timeout)
         graph.finish()
     finally:
         graph.stop()
@@ -122,7 +122,6 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
     trajectory = make_trajectory(scenario.trajectory)
     log = read_run(bag, trajectory.observation_points)
     simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})   # last status
-    log.wall_time_s = float(simulator.get('wall_time_s', wall_time))    # the loop, not startup
     if args.realtime:
         log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
                                  if key in simulator}
@@ -132,7 +131,6 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
 def run(args: argparse.Namespace) -> int:
     """Fly the scenario closed loop for the chosen controllers; write the run directory."""
     scenario = _scenario_from(args)
-    vehicle = scenario.load_vehicle()
     out = Path(args.out) if args.out else default_run_directory(scenario)
     observer_config = load_observer_config(args.observer_params)
     controller_configs = {kind: load_controller_config(args.controller_params, kind=kind)
@@ -160,10 +158,21 @@ def run(args: argparse.Namespace) -> int:
                 logs[kind] = _run_graph(args, scenario, out, kind, observer_config, config,
                                         progress)
             logs[kind].save(out / f'{kind}.npz')
-    metrics = metrics_document(scenario, logs, vehicle)
-    path = write_metrics(out, metrics)
-    Console().print(summary_table(metrics))
-    print(f'run directory: {out} (metrics: {path.name})')
+    analysis = write_analysis(scenario, logs, out)
+    Console().print(summary_table(analysis.document))
+    print(f'run directory: {out} (metrics: {analysis.metrics.name}, report: {analysis.report.name})')
+    return 0
+
+
+def analyse_bags(args: argparse.Namespace) -> int:
+    """Metrics, figures and report of recorded runs."""
+    out = Path(args.out) if args.out else Path(args.bags[0]).resolve().parent / 'analysis'
+    analysis = analyse([Path(bag) for bag in args.bags], out)
+    Console().print(summary_table(analysis.document))
+    for note in analysis.notes:
+        print(f'note: {note}')
+    print(f'{out}: {analysis.metrics.name}, {analysis.report.name}, '
+          f'{len(analysis.figures)} figures')
     return 0
 
 
@@ -207,6 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     closed_loop.add_argument('--observer-params', help='ROS parameter file of the observer')
     closed_loop.add_argument('--quiet', action='store_true', help='no progress display')
     closed_loop.set_defaults(handler=run)
+    analysis = commands.add_parser('analyse', help='metrics, figures and HTML report of bags')
+    analysis.add_argument('bags', nargs='+', help='bag directories (one per controller)')
+    analysis.add_argument('--out', help='output directory (default: next to the first bag)')
+    analysis.set_defaults(handler=analyse_bags)
     salvage = commands.add_parser('recover', help='rescue the messages of a bag whose recorder was killed')
     salvage.add_argument('bag', help='bag directory (or its .mcap file)')
     salvage.add_argument('--out', help='new bag directory (default BAG-recovered)')

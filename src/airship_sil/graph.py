@@ -6,6 +6,8 @@ The runner itself is a small rclpy node that only listens to /diagnostics for pr
 
 from __future__ import annotations
 
+import ctypes
+import json
 import os
 import signal
 import subprocess
@@ -31,6 +33,14 @@ NODE_MODULES = {
 LOOP_NODES = ('observer', 'controller', 'trajectory_generator', 'simulator')
 COMPOSED = 'loop'                         #: the process name of the composed loop
 COMPOSED_MODULE = 'airship_sil.compose'
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the runner dies, however it dies (Linux)."""
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 class GraphError(Exception):
@@ -79,11 +89,12 @@ class Graph:
     """Starts the processes of one run and watches them until the simulator finishes."""
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
-                 compose: bool = False) -> None:
+                 compose: bool = False, record: bool = True) -> None:
         self.directory = directory
         self.parameters_path = parameters_path
         self.domain_id = domain_id
         self.compose = compose
+        self.record = record
         self.environment = graph_environment(domain_id)
         self.processes: dict[str, NodeProcess] = {}
 
@@ -95,11 +106,13 @@ class Graph:
                 [sys.executable, '-m', module, '--ros-args', '--params-file',
                  str(self.parameters_path)],
                 stdout=log, stderr=subprocess.STDOUT, env=self.environment,
-                start_new_session=True)          # the runner alone decides when they stop
+                start_new_session=True,          # the runner alone decides when they stop
+                preexec_fn=_die_with_parent)
         self.processes[name] = NodeProcess(name, popen, log_path)
 
     def start(self) -> None:
-        self._start('recorder', NODE_MODULES['recorder'])
+        if self.record:
+            self._start('recorder', NODE_MODULES['recorder'])
         if self.compose:
             self._start(COMPOSED, COMPOSED_MODULE)
         else:
@@ -147,7 +160,8 @@ class Graph:
         """After the last step: stop the loop, then the recorder (it writes what it has left)."""
         loop = [p for name, p in self.processes.items() if name != 'recorder']
         self._signal(loop, grace_s=5.0)
-        self._signal([self.processes['recorder']], grace_s=20.0)
+        if 'recorder' in self.processes:
+            self._signal([self.processes['recorder']], grace_s=20.0)
 
     def stop(self, grace_s: float = 1.5) -> None:
         """Stop every process still running: SIGINT, then SIGKILL after `grace_s`."""
@@ -215,13 +229,13 @@ class GraphListener:
 
 
 def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
-                     controller_config: Any, bag: Path, *, realtime: bool = False
-                     ) -> dict[str, dict[str, Any]]:
+                     controller_config: Any, bag: Path, *, realtime: bool = False,
+                     record: bool = True) -> dict[str, dict[str, Any]]:
     """The resolved ROS parameters of every node of one graph run (scenario_source: packaged
     name or path; the configs are the validated dataclasses)."""
     from airship_sil.rundir import plain
 
-    graph = {'await_recorder': True}
+    graph = {'await_recorder': record}
     source = Path(scenario_source)
     scenario_source = str(source.resolve()) if source.is_file() else str(scenario_source)
     return {
@@ -230,5 +244,8 @@ def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
         'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
         'controller': {**graph, 'vehicle': str(scenario.vehicle), **plain(controller_config)},
         'trajectory_generator': {**graph, 'scenario': scenario_source},
-        'recorder': {'bag': str(bag)},
+        'recorder': {'bag': str(bag), 'run_metadata': json.dumps({
+            'scenario_source': scenario_source, 'scenario': scenario.name,
+            'duration_s': scenario.duration_s, 'seed': scenario.seed,
+            'controller': controller_config.kind, 'realtime': realtime})},
     }

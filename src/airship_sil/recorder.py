@@ -6,7 +6,8 @@ paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses 
 closed properly on
 SIGINT/SIGTERM after the messages already delivered have been written. Lost messages (the
 middleware's message-lost events) are counted per topic and written into the bag's metadata.
-Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`.
+Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `run_metadata` (a
+JSON string kept in the bag's metadata: the scenario, seed and controller of the run).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import Executor
 
 from airship_msgs import contract
-from airship_sil.bag import BagWriter, leading_stamp_ns
+from airship_sil.bag import RUN_METADATA_KEY, BagWriter, leading_stamp_ns
 from airship_sim.config import ConfigError
 from airship_sim.ros_node import Diagnostics, GraphNode, run
 
@@ -85,7 +86,8 @@ class RecorderNode(GraphNode):
         """Close the bag (also after an error) with the counts of lost messages in its metadata."""
         if not self._closed:
             self._closed = True
-            self.bag.close({'airship_sil.lost_messages': json.dumps(self.lost)})
+            self.bag.close({'airship_sil.lost_messages': json.dumps(self.lost),
+                            RUN_METADATA_KEY: str(self.settings.get('run_metadata', '{}'))})
             self.get_logger().info(f'{self.bag.path}: {sum(self.bag.counts.values())} messages, '
                                    f'{sum(self.lost.values())} lost')
         super().destroy_node()

@@ -126,8 +126,9 @@ class SimulatorNode(GraphNode):
         self.plant.step(command)
         if self.plant.k >= self.scenario.steps:
             self._report(force=True)
-            self.get_logger().info(f'done: {self.plant.k} steps'
-                                   + (f', {self._missed_deadlines} missed deadlines' if self.realtime else ''))
+            self.get_logger().info(
+                f'done: {self.plant.k} steps in {time.monotonic() - self._started_at:.3f} s'
+                + (f', {self._missed_deadlines} missed deadlines' if self.realtime else ''))
             self.finished.set_result(self.plant.k)
             return
         self._publish_step()

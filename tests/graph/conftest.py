@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-import os
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -15,19 +13,11 @@ from airship_sil.graph import Graph, graph_parameters, parameter_file
 from airship_sim.scenario import load_scenario
 
 GUST = Path(__file__).with_name('gust.yaml')
-#: Domain ids 100-219: 8 per test session, the block chosen by the process id, so that two
-#: sessions on one machine do not meet (discovery is limited to localhost anyway).
-_DOMAIN_IDS = itertools.count(100 + (os.getpid() % 15) * 8)
-
-
-def next_domain_id() -> int:
-    return next(_DOMAIN_IDS)
-
 
 StartGraph = Callable[..., Graph]
 
 
-def _starter(root: Path, graphs: list[Graph]) -> StartGraph:
+def _starter(root: Path, graphs: list[Graph], next_domain_id: Callable[[], int]) -> StartGraph:
     def start(name: str, *, duration_s: float, kind: str = 'usmc', compose: bool = False,
               seed: int = 0, scenario: str | Path = GUST,
               recorder: dict[str, object] | None = None) -> Graph:
@@ -46,18 +36,19 @@ def _starter(root: Path, graphs: list[Graph]) -> StartGraph:
 
 
 @pytest.fixture
-def start_graph(tmp_path: Path) -> Iterator[StartGraph]:
+def start_graph(tmp_path: Path, domain_ids: Callable[[], int]) -> Iterator[StartGraph]:
     """start_graph(name, duration_s=..., kind=..., compose=...) -> a running Graph; every
     process is stopped at teardown."""
     graphs: list[Graph] = []
-    yield _starter(tmp_path, graphs)
+    yield _starter(tmp_path, graphs, domain_ids)
     for graph in graphs:
         graph.stop()
 
 
 @pytest.fixture(scope='module')
-def start_module_graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[StartGraph]:
+def start_module_graph(tmp_path_factory: pytest.TempPathFactory, domain_ids: Callable[[], int]
+                       ) -> Iterator[StartGraph]:
     graphs: list[Graph] = []
-    yield _starter(tmp_path_factory.mktemp('graphs'), graphs)
+    yield _starter(tmp_path_factory.mktemp('graphs'), graphs, domain_ids)
     for graph in graphs:
         graph.stop()

@@ -1,4 +1,4 @@
-"""`airship-sil run --in-process` writes a complete run directory."""
+"""`airship-sil run` (graph) and `airship-sil run --in-process` write a complete run directory."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import yaml
+from rosbags.rosbag2 import Reader
 
 
 def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> None:
@@ -41,8 +42,27 @@ def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> No
     assert 'cg_shift' not in result.stdout and 'aerodynamic_change' in result.stdout
 
 
-def test_run_without_in_process_says_what_to_do(tmp_path: Path) -> None:
-    result = subprocess.run([sys.executable, '-m', 'airship_sil.cli', 'run', '--out', str(tmp_path)],
-                            capture_output=True, text=True, timeout=120, check=False)
+def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path, domain_ids) -> None:
+    out = tmp_path / 'graph'
+    result = subprocess.run(
+        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'smc', '--duration', '1',
+         '--out', str(out), '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300'],
+        capture_output=True, text=True, timeout=400, check=False)
+    assert result.returncode == 0, result.stderr
+    run = json.loads((out / 'metrics.json').read_text())['controllers']['smc']
+    assert run['steps'] == 500
+    assert run['missing_steps'] == dict.fromkeys(run['missing_steps'], 0) and run['missing_steps']
+    with Reader(out / 'smc' / 'bag') as reader:
+        assert reader.message_count >= 500 * 11
+    nodes = yaml.safe_load((out / 'smc' / 'ros_parameters.yaml').read_text())
+    assert nodes['/airship/controller']['ros__parameters']['kind'] == 'smc'
+    assert {path.stem for path in (out / 'smc' / 'logs').glob('*.log')} == {
+        'recorder', 'observer', 'controller', 'trajectory_generator', 'simulator'}
+
+
+def test_bad_scenario_is_one_line_without_traceback(tmp_path: Path) -> None:
+    result = subprocess.run([sys.executable, '-m', 'airship_sil.cli', 'run', '--scenario', 'nope',
+                             '--out', str(tmp_path)], capture_output=True, text=True, timeout=120,
+                            check=False)
     assert result.returncode == 2
-    assert '--in-process' in result.stderr and 'Traceback' not in result.stderr
+    assert 'nope' in result.stderr and 'Traceback' not in result.stderr

@@ -94,21 +94,19 @@ def dof_ned_to_enu(vector: np.ndarray) -> np.ndarray:
     return np.concatenate([NED_ENU @ vector[:3], ANGLE_RATE_SIGNS * vector[3:]])
 
 
+_POSE_AXES = np.block([[NED_ENU, np.zeros((3, 3))], [np.zeros((3, 3)), FRD_FLU]])
+_BODY_AXES = np.block([[FRD_FLU, np.zeros((3, 3))], [np.zeros((3, 3)), FRD_FLU]])
+
+
 def covariance_ned_to_enu(covariance: np.ndarray) -> np.ndarray:
     """6x6 covariance of [position, small rotation] NED/FRD -> ENU/FLU (position about the earth
     axes, rotation about the body axes: the permutation and sign flips of the axes)."""
-    axes = np.zeros((6, 6))
-    axes[:3, :3] = NED_ENU
-    axes[3:, 3:] = FRD_FLU
-    return axes @ np.asarray(covariance, dtype=float) @ axes.T
+    return _POSE_AXES @ np.asarray(covariance, dtype=float) @ _POSE_AXES.T
 
 
 def covariance_frd_to_flu(covariance: np.ndarray) -> np.ndarray:
     """6x6 covariance of a body [linear, angular] vector (twist, wrench) FRD -> FLU."""
-    axes = np.zeros((6, 6))
-    axes[:3, :3] = FRD_FLU
-    axes[3:, 3:] = FRD_FLU
-    return axes @ np.asarray(covariance, dtype=float) @ axes.T
+    return _BODY_AXES @ np.asarray(covariance, dtype=float) @ _BODY_AXES.T
 
 
 covariance_enu_to_ned = covariance_ned_to_enu

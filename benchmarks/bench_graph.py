@@ -1,0 +1,103 @@
+"""Lockstep steps per second of the node graph, against a ring of the same topology whose nodes
+do no computation, all measured in one run; then the real-time mode over 60 s.
+
+Figures go to benchmarks/results/graph.json. `python benchmarks/bench_graph.py [--steps N]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from results_file import write_results
+
+from airship_controller.smc import load_controller_config
+from airship_estimator.ukf import load_observer_config
+from airship_sil.bag import read_run
+from airship_sil.graph import Graph, graph_environment, graph_parameters, parameter_file
+from airship_sim.scenario import load_scenario
+
+RING = Path(__file__).with_name('null_ring.py')
+DOMAIN_BASE = 180 + os.getpid() % 10 * 4
+
+
+def ring_steps_per_s(steps: int, composed: bool, domain_id: int) -> float:
+    """Steps per second of the null ring (four processes, or one)."""
+    environment = graph_environment(domain_id)
+    roles = ['composed'] if composed else ['observer', 'controller', 'trajectory_generator', 'simulator']
+    processes = {role: subprocess.Popen([sys.executable, str(RING), role, str(steps)], env=environment,
+                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                 for role in roles}
+    try:
+        output, _ = processes[roles[-1]].communicate(timeout=600)
+    finally:
+        for process in processes.values():
+            process.terminate()
+            process.wait(timeout=10)
+    return float(re.search(r'steps_per_s=([\d.]+)', output).group(1))
+
+
+def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realtime: bool,
+              domain_id: int) -> tuple[float, Path]:
+    """Steps per second of the paper scenario's first `steps` steps through the real graph."""
+    scenario = load_scenario('paper', duration_s=steps * 0.002)
+    parameters = graph_parameters('paper', scenario, load_observer_config(),
+                                  load_controller_config(kind='usmc'), directory / 'bag',
+                                  realtime=realtime, record=record)
+    directory.mkdir(parents=True)
+    graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
+                  domain_id, compose=compose, record=record)
+    try:
+        graph.start()
+        graph.wait(timeout_s=900)
+        graph.finish()
+    finally:
+        graph.stop()
+    log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
+    seconds = float(re.search(r'done: \d+ steps in ([\d.]+) s', log).group(1))
+    return steps / seconds, directory / 'bag'
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument('--steps', type=int, default=5000, help='lockstep steps per measurement')
+    parser.add_argument('--realtime-s', type=float, default=60.0, help='length of the real-time run')
+    args = parser.parse_args()
+    root = Path(tempfile.mkdtemp(prefix='bench-graph-'))
+    ids = iter(range(DOMAIN_BASE, DOMAIN_BASE + 4))
+    domain = next(ids)
+    figures: dict[str, object] = {'steps': args.steps, 'lockstep_steps_per_s': {}}
+    rates = figures['lockstep_steps_per_s']
+    rates['null_ring_multi_process'] = ring_steps_per_s(args.steps, False, domain)
+    rates['null_ring_composed'] = ring_steps_per_s(args.steps, True, domain)
+    for name, compose, record in (('graph_multi_process', False, False),
+                                  ('graph_composed', True, False),
+                                  ('graph_multi_process_recorded', False, True),
+                                  ('graph_composed_recorded', True, True)):
+        rates[name], _ = graph_run(root / name, args.steps, compose=compose, record=record,
+                                   realtime=False, domain_id=domain)
+    figures['multi_process_over_null_ring'] = rates['graph_multi_process'] / rates['null_ring_multi_process']
+    figures['composed_real_time_factor'] = rates['graph_composed'] * 0.002
+    figures['targets'] = {'multi_process_over_null_ring': '>= 0.8', 'composed_real_time_factor': '>= 3'}
+    _, bag = graph_run(root / 'realtime', round(args.realtime_s / 0.002), compose=False, record=True,
+                       realtime=True, domain_id=domain)
+    log = read_run(bag, {})
+    status = log.extra['diagnostics'].get('/airship/simulator', {})
+    steps = int(status['step'])
+    figures['realtime'] = {
+        'duration_s': args.realtime_s, 'steps': steps,
+        'missed_deadline_fraction': int(status['missed_deadlines']) / steps,
+        'command_latency_ms': {key: float(status[f'latency_{key}_ms']) for key in ('p50', 'p99', 'max')},
+        'wall_time_s': float(status['wall_time_s']),
+    }
+    write_results('graph', figures)
+
+
+if __name__ == '__main__':
+    main()

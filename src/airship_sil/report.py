@@ -1,0 +1,177 @@
+"""Figures and the self-contained HTML report of a run (one RunLog per controller).
+
+Figures follow the paper's: the horizontal track with the observation points and the
+disturbance windows (Fig. 17), actuator commands against their limits (Fig. 18), estimated
+against true lumped uncertainty (Fig. 19), sliding surfaces (Fig. 20), plus position and
+heading error over time. Plots are in ENU-style axes (east right, north up), errors in metres.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from airship_sil.loop import RunLog  # noqa: E402
+from airship_sil.metrics import tracking_errors  # noqa: E402
+from airship_sim.scenario import Scenario  # noqa: E402
+from airship_sim.vehicle import ACTUATOR_NAMES, Vehicle  # noqa: E402
+
+COLOURS = {'smc': 'tab:red', 'usmc': 'tab:blue'}
+AXES_D = ('X (N)', 'Y (N)', 'Z (N)', 'K (N m)', 'M (N m)', 'N (N m)')
+AXES_DOF = ('x', 'y', 'z', 'phi', 'theta', 'psi')
+
+
+def _windows(scenario: Scenario) -> list[tuple[str, float, float]]:
+    return [(event.name, event.start_s, event.end_s) for event in scenario.disturbances
+            if event.start_s < scenario.duration_s]
+
+
+def _shade(axis: Any, scenario: Scenario) -> None:
+    for _, start, end in _windows(scenario):
+        axis.axvspan(start, min(end, scenario.duration_s), color='0.9', zorder=0)
+
+
+def _colour(kind: str) -> str:
+    return COLOURS.get(kind, 'tab:green')
+
+
+def figure_track(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
+    figure, axis = plt.subplots(figsize=(7, 7))
+    first = next(iter(runs.values()))
+    reference = first['reference_eta']
+    axis.plot(reference[:, 1], reference[:, 0], 'k--', lw=1, label='reference')
+    for kind, log in runs.items():
+        eta = log['true_eta']
+        axis.plot(eta[:, 1], eta[:, 0], color=_colour(kind), lw=1, label=kind.upper())
+    t = first['t'][:, 0]
+    for name, start, end in _windows(scenario):
+        inside = (t >= start) & (t <= end)
+        axis.plot(reference[inside, 1], reference[inside, 0], color='orange', lw=6, alpha=0.35)
+        if inside.any():
+            k = int(np.argmax(inside))
+            axis.annotate(name, (reference[k, 1], reference[k, 0]), fontsize=8)
+    for name, t_point in first.observation_points.items():
+        k = int(np.clip(np.searchsorted(t, t_point), 0, len(t) - 1))
+        axis.plot(reference[k, 1], reference[k, 0], 'ko', ms=5)
+        axis.annotate(name, (reference[k, 1], reference[k, 0]), textcoords='offset points',
+                      xytext=(5, 5), fontsize=8)
+    axis.set_xlabel('east (m)')
+    axis.set_ylabel('north (m)')
+    axis.set_aspect('equal')
+    axis.legend(loc='best')
+    axis.set_title('Horizontal track (orange: disturbance windows)')
+    return figure
+
+
+def _six(runs: dict[str, RunLog], scenario: Scenario, signal: str, labels: tuple[str, ...],
+         title: str, truth: str | None = None, limits: tuple[np.ndarray, np.ndarray] | None = None
+         ) -> plt.Figure:
+    figure, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    for index, axis in enumerate(axes.T.ravel()):
+        _shade(axis, scenario)
+        for kind, log in runs.items():
+            axis.plot(log['t'][:, 0], log[signal][:, index], color=_colour(kind), lw=0.8,
+                      label=kind.upper())
+        if truth is not None:
+            log = next(iter(runs.values()))
+            axis.plot(log['t'][:, 0], log[truth][:, index], 'k', lw=0.8, label='truth')
+        if limits is not None:
+            for bound in (limits[0][index], limits[1][index]):
+                axis.axhline(bound, color='0.4', ls=':', lw=1)
+        axis.set_ylabel(labels[index])
+    for axis in axes[-1]:
+        axis.set_xlabel('t (s)')
+    axes[0, 0].legend(loc='best', fontsize=8)
+    figure.suptitle(title)
+    figure.tight_layout()
+    return figure
+
+
+def figure_errors(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    for axis in (top, bottom):
+        _shade(axis, scenario)
+    for kind, log in runs.items():
+        errors = tracking_errors(log)
+        top.plot(log['t'][:, 0], errors['horizontal'], color=_colour(kind), lw=0.8, label=kind.upper())
+        bottom.plot(log['t'][:, 0], np.degrees(errors['heading']), color=_colour(kind), lw=0.8)
+    top.set_ylabel('horizontal error (m)')
+    bottom.set_ylabel('heading error (deg)')
+    bottom.set_xlabel('t (s)')
+    top.legend(loc='best')
+    figure.suptitle('Tracking errors (grey: disturbance windows)')
+    figure.tight_layout()
+    return figure
+
+
+def write_figures(runs: dict[str, RunLog], scenario: Scenario, vehicle: Vehicle, out: Path
+                  ) -> dict[str, Path]:
+    """Render every figure to out/<name>.png; name -> path."""
+    estimates = {kind: log for kind, log in runs.items() if kind == 'usmc'} or runs
+    figures = {
+        'track': figure_track(runs, scenario),
+        'actuators': _six(runs, scenario, 'command', ACTUATOR_NAMES,
+                          'Actuator commands (N, rad) and their limits',
+                          limits=(vehicle.u_min, vehicle.u_max)),
+        'lumped_uncertainty': _six(estimates, scenario, 'estimate_lumped_uncertainty', AXES_D,
+                                   'Lumped uncertainty, body FRD: estimate and truth',
+                                   truth='true_lumped_uncertainty'),
+        'sliding_surfaces': _six(runs, scenario, 'sliding_surface', AXES_DOF,
+                                 'Sliding surfaces s (m/s, rad/s)'),
+        'errors': figure_errors(runs, scenario),
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for name, figure in figures.items():
+        paths[name] = out / f'{name}.png'
+        figure.savefig(paths[name], dpi=90)
+        plt.close(figure)
+    return paths
+
+
+def _table(metrics: dict[str, Any]) -> str:
+    runs = metrics['controllers']
+    header = ''.join(f'<th>{html.escape(kind.upper())} RMS / max (m)</th>' for kind in runs)
+    rows = []
+    first = next(iter(runs.values()))
+    for index, window in enumerate([first['whole_run'], *first['windows']]):
+        cells = []
+        for run in runs.values():
+            this = run['whole_run'] if index == 0 else run['windows'][index - 1]
+            error = this['horizontal_error_m']
+            cells.append(f'<td>{error["rms"]:.2f} / {error["max"]:.2f}</td>')
+        rows.append(f'<tr><td>{html.escape(window["name"])}</td><td>{window["start_s"]:.0f}-'
+                    f'{window["end_s"]:.0f} s</td>{"".join(cells)}</tr>')
+    extra = ''.join(
+        f'<tr><td>{label}</td><td></td>{"".join(f"<td>{run[key]:.3f}</td>" for run in runs.values())}</tr>'
+        for label, key in (('chattering (1/s)', 'chattering'), ('saturated fraction', 'saturated_fraction')))
+    return (f'<table><tr><th>window</th><th>time</th>{header}</tr>{"".join(rows)}{extra}</table>')
+
+
+def write_report(metrics: dict[str, Any], figures: dict[str, Path], out: Path,
+                 notes: list[str] | None = None) -> Path:
+    """One self-contained HTML file (figures inlined) with the per-window table."""
+    images = ''.join(
+        f'<h2>{html.escape(name.replace("_", " "))}</h2><img alt="{name}" '
+        f'src="data:image/png;base64,{base64.b64encode(path.read_bytes()).decode()}">'
+        for name, path in figures.items())
+    remarks = ''.join(f'<p class="note">{html.escape(note)}</p>' for note in notes or [])
+    document = f'''<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>airship-sil: {html.escape(metrics["scenario"])}</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}img{{max-width:100%}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:3px 8px;text-align:right}}
+.note{{color:#a40}}</style></head><body>
+<h1>{html.escape(metrics["scenario"])}, seed {metrics["seed"]}</h1>{remarks}
+<h2>Horizontal position error per window</h2>{_table(metrics)}{images}</body></html>
+'''
+    path = out / 'report.html'
+    path.write_text(document)
+    return path
