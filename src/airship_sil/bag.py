@@ -91,12 +91,19 @@ class BagError(Exception):
 RUN_METADATA_KEY = 'airship_sil.run'
 
 
+#: A copy of the run description that the recorder writes into the bag directory at the start,
+#: so that a bag whose recorder was killed (no metadata.yaml) still says what it holds.
+RUN_METADATA_FILE = 'airship_sil_run.json'
+
+
 def bag_metadata(path: Path) -> dict[str, Any]:
-    """The run description the runner stored in the bag's metadata.yaml ({} if none)."""
-    metadata = Path(path) / 'metadata.yaml'
+    """The run description the runner stored with the bag ({} if none): from metadata.yaml, or
+    from the recorder's start-up copy if the bag was never closed."""
+    path = Path(path)
+    metadata = path / 'metadata.yaml'
     if not metadata.is_file():
-        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml); a bag whose recorder was '
-                       'killed can be rescued with `airship-sil recover`')
+        early = path / RUN_METADATA_FILE
+        return json.loads(early.read_text()) if early.is_file() else {}
     try:
         information = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
         return json.loads((information.get('custom_data') or {}).get(RUN_METADATA_KEY, '{}'))
@@ -106,7 +113,12 @@ def bag_metadata(path: Path) -> dict[str, Any]:
 
 def _topic_rows(reader: Reader, topic: str) -> list[tuple[int, bytes]]:
     connections = [c for c in reader.connections if c.topic == topic]
-    return [(leading_stamp_ns(raw), raw) for _, _, raw in reader.messages(connections=connections)]
+    if not connections:
+        return []                      # (rosbags reads every topic when given none)
+    try:
+        return [(leading_stamp_ns(raw), raw) for _, _, raw in reader.messages(connections=connections)]
+    except Exception as exc:                                  # rosbags raises several kinds
+        raise BagError(f'{reader.path}: corrupt data in {topic} ({exc})') from exc
 
 
 def read_run(path: Path, observation_points: dict[str, float],

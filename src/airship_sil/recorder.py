@@ -21,7 +21,7 @@ from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import Executor
 
 from airship_msgs import contract
-from airship_sil.bag import RUN_METADATA_KEY, BagWriter, leading_stamp_ns
+from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter, leading_stamp_ns
 from airship_sim.config import ConfigError
 from airship_sim.ros_node import Diagnostics, GraphNode, run
 
@@ -42,6 +42,8 @@ class RecorderNode(GraphNode):
         self._flush_ns = round(flush_period_s * 1e9)
         topics = {topic.resolved(): topic for topic in contract.TOPICS}
         self.bag = BagWriter(bag, {name: topic.type_name for name, topic in topics.items()})
+        self._run_metadata = str(self.settings.get('run_metadata', '{}'))
+        (bag / RUN_METADATA_FILE).write_text(self._run_metadata + '\n')
         self.lost = dict.fromkeys(topics, 0)
         self._closed = False
         self._next_flush_ns = self._flush_ns
@@ -87,7 +89,7 @@ class RecorderNode(GraphNode):
         if not self._closed:
             self._closed = True
             self.bag.close({'airship_sil.lost_messages': json.dumps(self.lost),
-                            RUN_METADATA_KEY: str(self.settings.get('run_metadata', '{}'))})
+                            RUN_METADATA_KEY: self._run_metadata})
             self.get_logger().info(f'{self.bag.path}: {sum(self.bag.counts.values())} messages, '
                                    f'{sum(self.lost.values())} lost')
         super().destroy_node()

@@ -6,6 +6,7 @@ mid-record, so rosbags refuses it; MCAP's stream reader still reads every comple
 
 from __future__ import annotations
 
+import json
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,7 +15,7 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
-from airship_sil.bag import BagError, BagWriter
+from airship_sil.bag import RUN_METADATA_KEY, BagError, BagWriter, bag_metadata
 
 
 @dataclass
@@ -68,6 +69,7 @@ def recover(bag: Path, out: Path) -> Recovery:
             if channel is not None:
                 writer.write(channel.topic, message.log_time, message.data)
     finally:
-        writer.close({'airship_sil.recovered_from': str(source)})
+        writer.close({'airship_sil.recovered_from': str(source),
+                      RUN_METADATA_KEY: json.dumps(bag_metadata(source.parent))})
     recovery.messages = {topic: count for topic, count in writer.counts.items()}
     return recovery

@@ -1,0 +1,115 @@
+"""Bad bags get a message that names the problem; what can be recovered is analysed."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.serialization import serialize_message
+
+from airship_msgs import contract, convert
+from airship_sil.bag import BagWriter
+from airship_sil.cli import main
+from airship_sil.loop import run_scenario
+from airship_sim.scenario import load_scenario
+
+DURATION_S = 0.4
+
+
+def write_bag(path: Path, skip: tuple[contract.Topic, ...] = (), steps: int | None = None) -> Path:
+    """A bag as the recorder writes it, from a short in-process run (messages built by convert)."""
+    log = run_scenario(load_scenario('paper', duration_s=DURATION_S), 'usmc')
+    topics = [topic for topic in contract.TOPICS if topic not in skip]
+    writer = BagWriter(path, {topic.resolved(): topic.type_name for topic in topics})
+    zero = np.zeros(6)
+    for k in range(len(log['t']) if steps is None else steps):
+        t = float(log['t'][k, 0])
+        messages = {
+            contract.CLOCK: convert.clock_message(t),
+            contract.ODOM: convert.odometry_message(t, log['measured_eta'][k], log['measured_nu'][k]),
+            contract.TRUTH_ODOM: convert.odometry_message(t, log['true_eta'][k], log['true_nu'][k]),
+            contract.ESTIMATE_ODOM: convert.odometry_message(t, log['estimate_eta'][k], log['estimate_nu'][k]),
+            contract.TRUTH_LUMPED_UNCERTAINTY: convert.lumped_uncertainty_message(t, log['true_lumped_uncertainty'][k]),
+            contract.ESTIMATE_LUMPED_UNCERTAINTY: convert.lumped_uncertainty_message(
+                t, log['estimate_lumped_uncertainty'][k]),
+            contract.REFERENCE: convert.reference_message(t, log['reference_eta'][k],
+                                                          log['reference_eta_dot'][k], zero),
+            contract.ACTUATORS: convert.actuator_message(t, log['command'][k]),
+            contract.APPLIED: convert.actuator_message(t, log['applied'][k]),
+            contract.WRENCH: convert.wrench_message(t, log['wrench'][k]),
+            contract.CONTROLLER_STATE: convert.controller_state_message(
+                t, 'usmc', log['sliding_surface'][k], log['tracking_error'][k],
+                log['controller_eta_d'][k], log['saturated'][k]),
+        }
+        for topic, message in messages.items():
+            if topic in topics:
+                writer.write(topic.resolved(), round(t * 1e9), serialize_message(message))
+        writer.flush()
+    run = json.dumps({'scenario_source': 'paper', 'duration_s': DURATION_S, 'seed': 0,
+                      'controller': 'usmc'})
+    (path / 'airship_sil_run.json').write_text(run)
+    writer.close({'airship_sil.run': run})
+    return path
+
+
+@pytest.fixture(scope='module')
+def good_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return write_bag(tmp_path_factory.mktemp('bags') / 'good')
+
+
+def analyse(capsys: pytest.CaptureFixture[str], bag: Path, out: Path) -> tuple[int, str, str]:
+    code = main(['analyse', str(bag), '--out', str(out)])
+    captured = capsys.readouterr()
+    assert 'Traceback' not in captured.err
+    return code, captured.out, captured.err
+
+
+def test_a_good_bag_is_analysed(good_bag: Path, tmp_path: Path, capsys) -> None:
+    code, out, _ = analyse(capsys, good_bag, tmp_path / 'a')
+    assert code == 0 and 'note:' not in out
+    assert json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']['steps'] == 200
+
+
+def test_truncated_bag_is_recovered_and_says_how_much_was_lost(good_bag: Path, tmp_path: Path, capsys) -> None:
+    bag = tmp_path / 'truncated'
+    bag.mkdir()
+    data = next(good_bag.glob('*.mcap')).read_bytes()
+    (bag / 'truncated.mcap').write_bytes(data[: len(data) // 2])         # recorder killed
+    shutil.copy(good_bag / 'airship_sil_run.json', bag)
+    code, out, _ = analyse(capsys, bag, tmp_path / 'a')
+    assert code == 0
+    assert 'no metadata.yaml' in out and 'recovered' in out
+    steps = json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']['steps']
+    assert 50 < steps < 200 and f'{steps} of 200 steps' in out
+
+
+def test_corrupt_bag_names_the_problem(good_bag: Path, tmp_path: Path, capsys) -> None:
+    bag = tmp_path / 'corrupt'
+    shutil.copytree(good_bag, bag)
+    mcap = next(bag.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 3: len(data) // 3 + 4000] = b'\xff' * 4000
+    mcap.write_bytes(bytes(data))
+    code, _, err = analyse(capsys, bag, tmp_path / 'a')
+    assert code == 2 and str(bag) in err and ('corrupt' in err or 'cannot open' in err)
+
+
+def test_empty_bag_names_the_problem(tmp_path: Path, capsys) -> None:
+    bag = write_bag(tmp_path / 'empty', steps=0)
+    code, _, err = analyse(capsys, bag, tmp_path / 'a')
+    assert code == 2 and 'no /airship/truth/odom messages' in err
+
+
+def test_directory_without_metadata_names_the_problem(tmp_path: Path, capsys) -> None:
+    (tmp_path / 'nothing').mkdir()
+    code, _, err = analyse(capsys, tmp_path / 'nothing', tmp_path / 'a')
+    assert code == 2 and 'not a bag (no metadata.yaml and no .mcap file)' in err
+
+
+def test_bag_missing_a_topic_is_analysed_with_a_note(tmp_path: Path, capsys) -> None:
+    bag = write_bag(tmp_path / 'partial', skip=(contract.CONTROLLER_STATE,))
+    code, out, _ = analyse(capsys, bag, tmp_path / 'a')
+    assert code == 0 and 'control/state' in out and 'NaN' in out
