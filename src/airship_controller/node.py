@@ -2,12 +2,17 @@
 
 Subscribes the state estimate, the lumped uncertainty estimate and the reference; when all three
 of one stamp are in, answers with the actuator command, the commanded wrench and the controller
-state, stamped alike. Parameters: the controller's (see params/controller.yaml) plus `vehicle`.
+state, stamped alike. Watchdog (`watchdog_timeout_s` > 0, wall clock, for telemetry): when no
+input has been answered for that long, it commands the safe state (thrust off, surfaces
+neutral) at 20 Hz and reports ERROR on /diagnostics, until inputs return.
+Parameters: the controller's (see params/controller.yaml), `vehicle`, `watchdog_timeout_s`
+(default 0: off) and the graph parameters of `GraphNode`.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -19,10 +24,14 @@ from airship_controller.smc import SlidingModeController, load_controller_config
 from airship_controller.trajectory import Reference
 from airship_msgs import contract, convert
 from airship_msgs.msg import ActuatorCommand, ControllerState, LumpedUncertainty
+from airship_sim.config import ConfigError
 from airship_sim.ros_node import Diagnostics, GraphNode, StartBarrier, run, warm_up
 from airship_sim.vehicle import load_vehicle
 
 INPUTS = ('estimate', 'lumped_uncertainty', 'reference')
+#: The watchdog's command: thrust off, surfaces neutral; and how often it is sent (s).
+SAFE_COMMAND = np.zeros(6)
+SAFE_PERIOD_S = 0.05
 
 
 def _exercise(controller: SlidingModeController) -> None:
@@ -40,6 +49,10 @@ class ControllerNode(GraphNode):
     def __init__(self) -> None:
         super().__init__('controller')
         vehicle = load_vehicle(self.settings.pop('vehicle', 'default'))
+        self.watchdog_timeout_s = float(self.settings.pop('watchdog_timeout_s', 0.0))
+        if self.watchdog_timeout_s < 0.0:
+            raise ConfigError(f'watchdog_timeout_s: {self.watchdog_timeout_s} is negative; '
+                              'allowed: 0 (off) or a timeout in s')
         self.config = load_controller_config(**self.settings)
         self.controller = SlidingModeController(vehicle, self.config)
         warm_up(self.controller, _exercise)
@@ -55,6 +68,31 @@ class ControllerNode(GraphNode):
         command_readers = 1 + int(bool(self.graph.get('await_plant', True))) + extra
         StartBarrier(self, [(self._actuators, command_readers), (self._wrench, extra),
                             (self._state, extra)], [], self._subscribe)
+        self.safe = False
+        self._last_answer = time.monotonic()
+        if self.watchdog_timeout_s > 0.0:
+            self.create_timer(SAFE_PERIOD_S, self._watchdog)
+
+    def _watchdog(self) -> None:
+        silent_s = time.monotonic() - self._last_answer
+        if silent_s < self.watchdog_timeout_s:
+            return
+        now = self.get_clock().now().to_msg()
+        message = convert.actuator_message(0.0, SAFE_COMMAND)
+        message.header.stamp = now
+        self._actuators.publish(message)
+        entering = not self.safe
+        if entering:
+            self.safe = True
+            self.get_logger().error(f'no input for {silent_s:.2f} s: safe command (thrust off, '
+                                    'surfaces neutral)')
+        self._diagnostics.maybe_publish(convert.stamp_ns(now), self._status(), level=2,
+                                        message=f'no input for {silent_s:.2f} s: safe command',
+                                        force=entering)
+
+    def _status(self) -> dict[str, object]:
+        return {'controller': self.config.kind, 'safe_command': self.safe,
+                'saturated_fraction': f'{self._saturated_steps / max(self._steps, 1):.3f}'}
 
     def _subscribe(self) -> None:
         qos = contract.LOCKSTEP_QOS
@@ -80,16 +118,23 @@ class ControllerNode(GraphNode):
         _, eta_d, eta_dot_d, eta_ddot_d = convert.reference_arrays(inputs['reference'])
         output = self.controller.command(t, eta, nu, Reference(t, eta_d, eta_dot_d, eta_ddot_d),
                                          lumped)
-        self._actuators.publish(convert.actuator_message(t, output.command))
-        self._wrench.publish(convert.wrench_message(t, output.wrench))
-        self._state.publish(convert.controller_state_message(
-            t, self.config.kind, output.sliding_surface, output.tracking_error, output.eta_d,
-            output.saturated))
+        stamp = inputs['estimate'].header.stamp
+        outputs = ((self._actuators, convert.actuator_message(t, output.command)),
+                   (self._wrench, convert.wrench_message(t, output.wrench)),
+                   (self._state, convert.controller_state_message(
+                       t, self.config.kind, output.sliding_surface, output.tracking_error,
+                       output.eta_d, output.saturated)))
+        for publisher, message in outputs:
+            message.header.stamp = stamp           # exactly the stamp answered
+            publisher.publish(message)
         self._steps += 1
         self._saturated_steps += int(np.any(output.saturated))
-        self._diagnostics.maybe_publish(stamp_ns, {
-            'controller': self.config.kind,
-            'saturated_fraction': f'{self._saturated_steps / self._steps:.3f}'})
+        self._last_answer = time.monotonic()
+        resumed = self.safe
+        if resumed:
+            self.safe = False
+            self.get_logger().info('inputs are back: control resumed')
+        self._diagnostics.maybe_publish(stamp_ns, self._status(), force=resumed)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -128,8 +128,46 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
     return log
 
 
+def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> int:
+    """Observer, controller and trajectory generator on odometry from outside, until Ctrl-C
+    (or `--duration` s of wall time); the bag records what came in and what was commanded."""
+    from airship_sil.graph import Graph, graph_parameters, parameter_file
+
+    if args.controller == 'both':
+        raise ConfigError('--source telemetry flies one controller: give --controller smc or usmc')
+    kind = args.controller
+    directory = out / kind
+    directory.mkdir(parents=True, exist_ok=True)
+    parameters = graph_parameters(args.scenario, scenario, load_observer_config(args.observer_params),
+                                  load_controller_config(args.controller_params, kind=kind),
+                                  directory / 'bag', telemetry=True,
+                                  watchdog_timeout_s=args.watchdog_timeout)
+    for node in ('observer', 'trajectory_generator', 'recorder'):
+        parameters[node]['odometry_qos'] = args.odometry_qos
+    domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
+    graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
+                  domain_id, telemetry=True)
+    print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
+          f'{args.odometry_qos}), commanding on {contract.ACTUATORS.resolved()}; Ctrl-C stops',
+          file=sys.stderr)
+    try:
+        graph.start()
+        graph.wait(timeout_s=args.duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        graph.stop(grace_s=5.0)
+    print(f'run directory: {out} (bag: {directory / "bag"})')
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Fly the scenario closed loop for the chosen controllers; write the run directory."""
+    if args.source == 'telemetry':
+        scenario = load_scenario(args.scenario)
+        out = Path(args.out) if args.out else default_run_directory(scenario)
+        write_run_record(out, scenario, {}, sys.argv)
+        return run_telemetry(args, scenario, out)
     scenario = _scenario_from(args)
     out = Path(args.out) if args.out else default_run_directory(scenario)
     observer_config = load_observer_config(args.observer_params)
@@ -205,11 +243,18 @@ def build_parser() -> argparse.ArgumentParser:
                              help='pace the simulator by the wall clock (default: lockstep)')
     closed_loop.add_argument('--domain-id', type=int,
                              help='ROS domain id of the graph (default: from the process id)')
+    closed_loop.add_argument('--source', choices=('simulator', 'telemetry'), default='simulator',
+                             help='telemetry: no simulator; odometry from a real vehicle')
+    closed_loop.add_argument('--odometry-qos', choices=('sensor_data', 'lockstep'),
+                             default='sensor_data', help='telemetry: QoS of the odometry input')
+    closed_loop.add_argument('--watchdog-timeout', type=float, default=0.5,
+                             help='telemetry: safe command after this long without odometry, s')
     closed_loop.add_argument('--timeout', type=float,
                              help='stop the graph if it has not finished after this many s')
     closed_loop.add_argument('--controller', choices=sorted(CONTROLLERS), default='both')
     closed_loop.add_argument('--scenario', default='paper', help='packaged name or YAML path')
-    closed_loop.add_argument('--duration', type=float, help='override duration_s, s')
+    closed_loop.add_argument('--duration', type=float,
+                             help='override duration_s, s (telemetry: wall time to run)')
     closed_loop.add_argument('--seed', type=int, help='override the seed')
     closed_loop.add_argument('--out', help='run directory (default runs/<scenario>-<UTC time>)')
     closed_loop.add_argument('--controller-params', help='ROS parameter file of the controller')

@@ -31,6 +31,7 @@ NODE_MODULES = {
     'simulator': 'airship_sim.node',
 }
 LOOP_NODES = ('observer', 'controller', 'trajectory_generator', 'simulator')
+TELEMETRY_NODES = ('observer', 'controller', 'trajectory_generator')
 COMPOSED = 'loop'                         #: the process name of the composed loop
 COMPOSED_MODULE = 'airship_sil.compose'
 
@@ -89,12 +90,13 @@ class Graph:
     """Starts the processes of one run and watches them until the simulator finishes."""
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
-                 compose: bool = False, record: bool = True) -> None:
+                 compose: bool = False, record: bool = True, telemetry: bool = False) -> None:
         self.directory = directory
         self.parameters_path = parameters_path
         self.domain_id = domain_id
         self.compose = compose
         self.record = record
+        self.telemetry = telemetry
         self.environment = graph_environment(domain_id)
         self.processes: dict[str, NodeProcess] = {}
 
@@ -113,32 +115,37 @@ class Graph:
     def start(self) -> None:
         if self.record:
             self._start('recorder', NODE_MODULES['recorder'])
-        if self.compose:
+        if self.telemetry:                         # the vehicle outside takes the simulator's place
+            for name in TELEMETRY_NODES:
+                self._start(name, NODE_MODULES[name])
+        elif self.compose:
             self._start(COMPOSED, COMPOSED_MODULE)
         else:
             for name in LOOP_NODES:
                 self._start(name, NODE_MODULES[name])
 
     @property
-    def clock_owner(self) -> str:
-        return COMPOSED if self.compose else 'simulator'
+    def clock_owner(self) -> str | None:
+        """The process whose exit ends the run (None in telemetry: it ends when stopped)."""
+        return None if self.telemetry else COMPOSED if self.compose else 'simulator'
 
     def failed(self) -> NodeProcess | None:
         """A process that exited before the clock owner finished, or with an error."""
-        owner = self.processes[self.clock_owner]
+        owner = self.processes.get(self.clock_owner) if self.clock_owner else None
         for process in self.processes.values():
             code = process.popen.poll()
             if code is None:
                 continue
-            if code != 0 or (process is not owner and owner.popen.poll() is None):
+            if code != 0 or owner is None or (process is not owner and owner.popen.poll() is None):
                 return process
         return None
 
     def wait(self, progress: Callable[[], None] | None = None, timeout_s: float | None = None
              ) -> float:
-        """Until the clock owner exits (its wall time, s); GraphError if a node dies first."""
+        """Until the clock owner exits (its wall time, s); GraphError if a node dies first. In
+        telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
         start = time.monotonic()
-        owner = self.processes[self.clock_owner]
+        owner = self.processes.get(self.clock_owner) if self.clock_owner else None
         while True:
             dead = self.failed()
             if dead is not None:
@@ -146,12 +153,14 @@ class Graph:
                 raise GraphError(f'node {dead.name} exited with code {dead.popen.returncode}; '
                                  f'the graph was stopped. Last lines of {dead.log_path}:\n'
                                  f'{dead.last_lines()}')
-            if owner.popen.poll() == 0:
+            if owner is not None and owner.popen.poll() == 0:
+                return time.monotonic() - start
+            if owner is None and timeout_s is not None and time.monotonic() - start > timeout_s:
                 return time.monotonic() - start
             if timeout_s is not None and time.monotonic() - start > timeout_s:
                 self.stop(grace_s=1.5)
                 raise GraphError(f'the graph did not finish within {timeout_s:.0f} s; '
-                                 f'simulator log:\n{owner.last_lines()}')
+                                 f'{owner.name} log:\n{owner.last_lines()}')
             if progress is not None:
                 progress()
             time.sleep(0.05)
@@ -230,15 +239,17 @@ class GraphListener:
 
 def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
                      controller_config: Any, bag: Path, *, realtime: bool = False,
-                     record: bool = True) -> dict[str, dict[str, Any]]:
+                     record: bool = True, telemetry: bool = False,
+                     watchdog_timeout_s: float = 0.5) -> dict[str, dict[str, Any]]:
     """The resolved ROS parameters of every node of one graph run (scenario_source: packaged
-    name or path; the configs are the validated dataclasses)."""
+    name or path; the configs are the validated dataclasses). Telemetry: odometry from outside
+    with the sensor-data QoS, no lockstep, reference timed by the odometry, watchdog on."""
     from airship_sil.rundir import plain
 
     graph = {'await_recorder': record}
     source = Path(scenario_source)
     scenario_source = str(source.resolve()) if source.is_file() else str(scenario_source)
-    return {
+    parameters = {
         'simulator': {**graph, 'scenario': scenario_source, 'duration_s': scenario.duration_s,
                       'seed': scenario.seed, 'realtime': realtime},
         'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
@@ -247,5 +258,13 @@ def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
         'recorder': {'bag': str(bag), 'run_metadata': json.dumps({
             'scenario_source': scenario_source, 'scenario': scenario.name,
             'duration_s': scenario.duration_s, 'seed': scenario.seed,
-            'controller': controller_config.kind, 'realtime': realtime})},
+            'controller': controller_config.kind, 'realtime': realtime,
+            'source': 'telemetry' if telemetry else 'simulator'})},
     }
+    if telemetry:
+        parameters['observer'].update(lockstep=False, odometry_qos='sensor_data')
+        parameters['trajectory_generator'].update(time_source='odometry', odometry_qos='sensor_data')
+        parameters['controller'].update(await_plant=False, watchdog_timeout_s=watchdog_timeout_s)
+        parameters['recorder']['odometry_qos'] = 'sensor_data'
+        del parameters['simulator']
+    return parameters

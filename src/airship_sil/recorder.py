@@ -6,7 +6,7 @@ paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses 
 closed properly on
 SIGINT/SIGTERM after the messages already delivered have been written. Lost messages (the
 middleware's message-lost events) are counted per topic and written into the bag's metadata.
-Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `run_metadata` (a
+Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `odometry_qos` (sensor_data for telemetry), `run_metadata` (a
 JSON string kept in the bag's metadata: the scenario, seed and controller of the run).
 """
 
@@ -23,7 +23,7 @@ from rclpy.executors import Executor
 from airship_msgs import contract
 from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter, leading_stamp_ns
 from airship_sim.config import ConfigError
-from airship_sim.ros_node import Diagnostics, GraphNode, run
+from airship_sim.ros_node import Diagnostics, GraphNode, node_qos, run
 
 
 class RecorderNode(GraphNode):
@@ -48,10 +48,12 @@ class RecorderNode(GraphNode):
         self._closed = False
         self._next_flush_ns = self._flush_ns
         self._last_receive = time.monotonic()
+        odometry_qos = (node_qos(self.settings['odometry_qos'], 'odometry_qos')
+                        if 'odometry_qos' in self.settings else contract.RECORDER_QOS)
         for name, topic in topics.items():
             self.create_subscription(
                 topic.message_class(), name, lambda cdr, name=name: self._on_message(name, cdr),
-                contract.RECORDER_QOS, raw=True,
+                odometry_qos if topic is contract.ODOM else contract.RECORDER_QOS, raw=True,
                 event_callbacks=SubscriptionEventCallbacks(
                     message_lost=lambda info, name=name: self._on_lost(name, info)))
         self._diagnostics = Diagnostics(self)

@@ -4,7 +4,8 @@ Lockstep: at step k it publishes /clock = t_k, the measured odometry, the truth 
 actuators of t_k, then integrates to t_k+1 only when the actuator command stamped t_k arrives.
 Real time (`realtime: true`): steps on a wall-clock timer at the scenario's rate with the
 newest command held; a step whose command has not arrived by the next tick is a missed
-deadline; command latency is the wall time from publishing odometry k to command k arriving.
+deadline; command latency is the wall time from publishing odometry k to command k arriving,
+late or not.
 It starts once every endpoint of the loop is matched and exits (code 0) after the scenario's
 last step. Parameters: `scenario` (packaged name or path), optional `duration_s` and `seed`
 overrides, `realtime` (default false), and the graph parameters of `GraphNode`.
@@ -52,7 +53,7 @@ class SimulatorNode(GraphNode):
         self._ignored_commands = 0
         self._held = np.zeros(6)                         # real time: thrust off until commanded
         self._answered = False
-        self._published_at = 0.0
+        self._published_at: dict[int, float] = {}        # real time: step stamp (ns) -> wall time
         self._started_at = 0.0
         self._latencies_s: list[float] = []
         self._missed_deadlines = 0
@@ -81,7 +82,10 @@ class SimulatorNode(GraphNode):
         self._truth_odom.publish(convert.odometry_message(t, plant.x[:6], plant.x[6:12]))
         self._truth_lumped.publish(convert.lumped_uncertainty_message(t, plant.true_lumped_uncertainty()))
         self._applied.publish(convert.actuator_message(t, plant.applied_actuators()))
-        self._published_at = time.monotonic()
+        if self.realtime:
+            stamp_ns = plant.k * self._step_ns
+            self._published_at[stamp_ns] = time.monotonic()
+            self._published_at.pop(stamp_ns - 100 * self._step_ns, None)   # keep the last 100
         self._answered = False
         self._report()
 
@@ -101,13 +105,15 @@ class SimulatorNode(GraphNode):
         self._diagnostics.maybe_publish(stamp_ns, values, force=True)
 
     def _on_command(self, message: ActuatorCommand) -> None:
-        on_time = self._started and convert.stamp_ns(message.header.stamp) == self.plant.k * self._step_ns
+        stamp_ns = convert.stamp_ns(message.header.stamp)
+        on_time = self._started and stamp_ns == self.plant.k * self._step_ns
         _, command = convert.actuator_array(message)
         if self.realtime:
             self._held = np.asarray(command)
-            if on_time and not self._answered:
-                self._answered = True
-                self._latencies_s.append(time.monotonic() - self._published_at)
+            self._answered = self._answered or on_time
+            published_at = self._published_at.pop(stamp_ns, None)
+            if published_at is not None:
+                self._latencies_s.append(time.monotonic() - published_at)
             return
         if not on_time:
             self._ignored_commands += 1                   # stale or duplicate: not this step's

@@ -19,6 +19,7 @@ from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
+from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.task import Future
@@ -61,6 +62,14 @@ class GraphNode(Node):
 
     def before_exit(self, executor: Executor) -> None:
         """Called once the executor has stopped, before the publishers are flushed."""
+
+
+def node_qos(name: str, parameter: str) -> QoSProfile:
+    """The contract's QoS profile `name`, or a ConfigError that names the parameter."""
+    try:
+        return contract.qos_profile(str(name))
+    except ValueError as exc:
+        raise ConfigError(f'{parameter}: {exc}') from None
 
 
 def warm_up(core: Any, exercise: Callable[[Any], object]) -> None:

@@ -28,6 +28,15 @@ RECORDER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=Histor
                           depth=1000, durability=DurabilityPolicy.VOLATILE)
 #: Inputs from a real vehicle: best effort, newest first.
 SENSOR_QOS = qos_profile_sensor_data
+#: The profiles a node's `*_qos` parameter may name.
+QOS_PROFILES = {'lockstep': LOCKSTEP_QOS, 'sensor_data': SENSOR_QOS}
+
+
+def qos_profile(name: str) -> QoSProfile:
+    """The QoS profile called `name` (ValueError naming the allowed ones otherwise)."""
+    if name not in QOS_PROFILES:
+        raise ValueError(f'QoS profile {name!r} is not one of {sorted(QOS_PROFILES)}')
+    return QOS_PROFILES[name]
 
 
 @dataclass(frozen=True)

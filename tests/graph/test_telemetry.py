@@ -1,0 +1,166 @@
+"""Telemetry mode: observer, controller and trajectory generator on odometry from outside.
+
+A test vehicle (the plant core flown open loop on its trim command) publishes odometry with the
+sensor-data QoS at about 50 Hz with jitter, stamped by the wall clock; then falls silent, then
+comes back, then sends bad messages.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+
+from airship_controller.smc import load_controller_config
+from airship_estimator.ukf import load_observer_config
+from airship_msgs import contract, convert
+from airship_msgs.msg import ActuatorCommand
+from airship_sil.graph import Graph, graph_parameters, parameter_file
+from airship_sim.plant import Plant
+from airship_sim.scenario import load_scenario
+
+WATCHDOG_S = 0.3
+PERIOD_S = 0.02
+
+
+class Vehicle:
+    """The test's airship: publishes odometry, listens to commands and diagnostics."""
+
+    def __init__(self, domain_id: int) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('vehicle', namespace=contract.NAMESPACE, context=self.context)
+        self.odometry = self.node.create_publisher(Odometry, contract.ODOM.name, contract.SENSOR_QOS)
+        self.commands: list[tuple[float, ActuatorCommand]] = []
+        self.diagnostics: list[tuple[float, object]] = []
+        self.node.create_subscription(ActuatorCommand, contract.ACTUATORS.name,
+                                      lambda m: self.commands.append((time.monotonic(), m)),
+                                      contract.LOCKSTEP_QOS)
+        self.node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name,
+                                      self._on_diagnostics, 50)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.plant = Plant(load_scenario('paper', duration_s=60.0))
+        self.plant.step(self.plant.trim.actuators)     # compiles the model before the clock runs
+        self.stamps: list[int] = []
+        self.rng = np.random.default_rng(7)
+
+    def _on_diagnostics(self, array: DiagnosticArray) -> None:
+        for status in array.status:
+            self.diagnostics.append((time.monotonic(), status))
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def wait(self, condition: Callable[[], bool], graph: Graph, timeout_s: float = 120) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            assert time.monotonic() < deadline, 'timed out'
+            assert graph.failed() is None, graph.failed().last_lines()
+            self.spin_for(0.05)
+
+    def message(self) -> Odometry:
+        """The plant's measured odometry now, stamped by the wall clock."""
+        odometry = self.plant.measured_odometry()
+        return convert.odometry_message(time.time(), odometry.eta, odometry.nu, odometry.std)
+
+    def publish(self, message: Odometry) -> None:
+        self.odometry.publish(message)
+        self.stamps.append(convert.stamp_ns(message.header.stamp))
+
+    def feed(self, seconds: float, bad: dict[float, Callable[[Odometry], None]] | None = None) -> float:
+        """Publish odometry at about 50 Hz (+-5 ms jitter) for `seconds`; `bad`: at these times
+        (s into the feed) send a spoiled copy first. The wall time of the last message."""
+        start = last = time.monotonic()
+        pending = dict(bad or {})
+        while time.monotonic() - start < seconds:
+            period = PERIOD_S + self.rng.uniform(-0.005, 0.005)
+            self.spin_for(max(0.0, last + period - time.monotonic()))
+            for _ in range(round(period / 0.002)):
+                self.plant.step(self.plant.trim.actuators)
+            message = self.message()
+            for at in [at for at in pending if time.monotonic() - start >= at]:
+                spoiled = self.message()
+                pending.pop(at)(spoiled)
+                self.odometry.publish(spoiled)
+            self.publish(message)
+            last = time.monotonic()
+        return last
+
+    def status(self, node: str, since: float) -> list[object]:
+        return [s for t, s in self.diagnostics if t >= since and s.name == f'{contract.NAMESPACE}/{node}']
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> None:
+    domain_id = domain_ids()
+    scenario = load_scenario('paper', duration_s=60.0)
+    parameters = graph_parameters('paper', scenario, load_observer_config(),
+                                  load_controller_config(kind='usmc'), tmp_path / 'bag',
+                                  record=False, telemetry=True, watchdog_timeout_s=WATCHDOG_S)
+    graph = Graph(tmp_path, parameter_file(tmp_path / 'ros_parameters.yaml', parameters), domain_id,
+                  record=False, telemetry=True)
+    graph.start()
+    vehicle = Vehicle(domain_id)
+    try:
+        # observer and trajectory generator subscribe odometry once their outputs are matched
+        vehicle.wait(lambda: vehicle.odometry.get_subscription_count() >= 2, graph)
+        vehicle.feed(2.0)
+        answered = [m for _, m in vehicle.commands if convert.stamp_ns(m.header.stamp) in set(vehicle.stamps)]
+        assert len(answered) >= 0.8 * len(vehicle.stamps)          # best effort: most of them
+        assert np.median([m.thrust for m in answered]) > 1.0        # flying, not the safe command
+
+        silent_from = vehicle.feed(0.5)
+        vehicle.spin_for(1.0)
+        safe = [(t, m) for t, m in vehicle.commands if t > silent_from and m.thrust == 0.0
+                and m.rudder == 0.0 and m.elevator_left == 0.0 and m.tail_thrust == 0.0]
+        assert safe, 'no safe command'
+        # within the timeout plus one odometry period (plus the watchdog's 50 ms tick and
+        # 100 ms for this machine's scheduling stalls)
+        assert safe[0][0] - silent_from <= WATCHDOG_S + PERIOD_S + 0.05 + 0.1
+        errors = [s for s in vehicle.status('controller', silent_from) if s.level == b'\x02']
+        assert errors and 'safe command' in errors[0].message
+
+        back = time.monotonic()
+        vehicle.feed(1.5)
+        resumed = [m for t, m in vehicle.commands if t > back + 0.2]
+        assert resumed and all(m.thrust > 0.0 for m in resumed[-10:])
+        assert [s for s in vehicle.status('controller', back) if s.level == b'\x00']
+
+        def nan(m: Odometry) -> None:
+            m.pose.pose.position.x = math.nan
+
+        def quaternion(m: Odometry) -> None:
+            m.pose.pose.orientation.w *= 1.5
+
+        def frame(m: Odometry) -> None:
+            m.header.frame_id = 'map'
+
+        def backwards(m: Odometry) -> None:
+            m.header.stamp = convert.stamp(time.time() - 10.0)
+
+        spoilt = time.monotonic()
+        vehicle.feed(2.5, {0.2: nan, 0.4: quaternion, 0.6: frame, 0.8: backwards})
+        assert graph.failed() is None                               # nobody crashed
+        observer = vehicle.status('observer', spoilt)[-1]
+        counts = {item.key: item.value for item in observer.values}
+        assert {key: counts[key] for key in counts if key.startswith('rejected_')} == {
+            'rejected_non_finite': '1', 'rejected_non_unit_quaternion': '1',
+            'rejected_wrong_frame': '1', 'rejected_stamp_not_increasing': '1'}
+        assert observer.level == b'\x01'
+        assert [m for t, m in vehicle.commands if t > spoilt + 2.0 and m.thrust > 0.0]
+    finally:
+        vehicle.close()
+        graph.stop()
