@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -226,6 +227,46 @@ def recover_bag(args: argparse.Namespace) -> int:
     return 0
 
 
+def replay_bag(args: argparse.Namespace) -> int:
+    """Play a bag's /clock and odometry through observer and controller; record a new bag and
+    compare its commands with the recorded ones."""
+    from airship_sil.analysis import bag_scenario
+    from airship_sil.bag import bag_metadata
+    from airship_sil.graph import Graph, graph_parameters, parameter_file
+    from airship_sil.replay import compare_commands
+
+    bag = Path(args.bag).resolve()
+    scenario = bag_scenario(bag)
+    recorded_kind = bag_metadata(bag).get('controller', 'unknown')
+    kind = args.controller or recorded_kind
+    out = Path(args.out) if args.out else bag.parent / f'replay-{kind}'
+    out.mkdir(parents=True, exist_ok=True)
+    parameters = graph_parameters(bag_metadata(bag)['scenario_source'], scenario,
+                                  load_observer_config(args.observer_params),
+                                  load_controller_config(args.controller_params, kind=kind),
+                                  out / 'bag')
+    del parameters['simulator']
+    parameters['replay'] = {'await_recorder': True, 'bag': str(bag)}
+    domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
+    graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
+                  replay=True)
+    try:
+        graph.start()
+        graph.wait(timeout_s=args.timeout)
+        graph.finish()
+    finally:
+        graph.stop()
+    comparison = compare_commands(bag, out / 'bag')
+    (out / 'replay.json').write_text(json.dumps(
+        {'bag': str(bag), 'recorded_controller': recorded_kind, 'controller': kind,
+         **comparison}, indent=2) + '\n')
+    print(f'{out / "bag"}: {comparison["steps"]} steps replayed through {kind.upper()} '
+          f'(recorded with {recorded_kind.upper()}); commands identical: {comparison["identical"]}')
+    for name, difference in comparison['max_abs_difference'].items():
+        print(f'  {name}: max |replayed - recorded| = {difference:.6g}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='airship-sil', description=__doc__)
     commands = parser.add_subparsers(dest='command', required=True)
@@ -265,6 +306,16 @@ def build_parser() -> argparse.ArgumentParser:
     analysis.add_argument('bags', nargs='+', help='bag directories (one per controller)')
     analysis.add_argument('--out', help='output directory (default: next to the first bag)')
     analysis.set_defaults(handler=analyse_bags)
+    replay = commands.add_parser('replay', help='play a bag through observer and controller')
+    replay.add_argument('bag', help='bag directory of a run')
+    replay.add_argument('--controller', choices=('smc', 'usmc'),
+                        help='controller to replay through (default: the recorded one)')
+    replay.add_argument('--out', help='output directory (default: next to the bag)')
+    replay.add_argument('--domain-id', type=int, help='ROS domain id (default: from the process id)')
+    replay.add_argument('--timeout', type=float, help='stop if not done after this many s')
+    replay.add_argument('--controller-params', help='ROS parameter file of the controller')
+    replay.add_argument('--observer-params', help='ROS parameter file of the observer')
+    replay.set_defaults(handler=replay_bag)
     salvage = commands.add_parser('recover', help='rescue the messages of a bag whose recorder was killed')
     salvage.add_argument('bag', help='bag directory (or its .mcap file)')
     salvage.add_argument('--out', help='new bag directory (default BAG-recovered)')

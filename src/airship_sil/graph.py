@@ -29,9 +29,11 @@ NODE_MODULES = {
     'controller': 'airship_controller.node',
     'trajectory_generator': 'airship_controller.trajectory_node',
     'simulator': 'airship_sim.node',
+    'replay': 'airship_sil.replay',
 }
 LOOP_NODES = ('observer', 'controller', 'trajectory_generator', 'simulator')
 TELEMETRY_NODES = ('observer', 'controller', 'trajectory_generator')
+REPLAY_NODES = ('observer', 'controller', 'trajectory_generator', 'replay')
 COMPOSED = 'loop'                         #: the process name of the composed loop
 COMPOSED_MODULE = 'airship_sil.compose'
 
@@ -90,13 +92,15 @@ class Graph:
     """Starts the processes of one run and watches them until the simulator finishes."""
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
-                 compose: bool = False, record: bool = True, telemetry: bool = False) -> None:
+                 compose: bool = False, record: bool = True, telemetry: bool = False,
+                 replay: bool = False) -> None:
         self.directory = directory
         self.parameters_path = parameters_path
         self.domain_id = domain_id
         self.compose = compose
         self.record = record
         self.telemetry = telemetry
+        self.replay = replay
         self.environment = graph_environment(domain_id)
         self.processes: dict[str, NodeProcess] = {}
 
@@ -118,6 +122,9 @@ class Graph:
         if self.telemetry:                         # the vehicle outside takes the simulator's place
             for name in TELEMETRY_NODES:
                 self._start(name, NODE_MODULES[name])
+        elif self.replay:                          # a bag takes the simulator's place
+            for name in REPLAY_NODES:
+                self._start(name, NODE_MODULES[name])
         elif self.compose:
             self._start(COMPOSED, COMPOSED_MODULE)
         else:
@@ -127,7 +134,9 @@ class Graph:
     @property
     def clock_owner(self) -> str | None:
         """The process whose exit ends the run (None in telemetry: it ends when stopped)."""
-        return None if self.telemetry else COMPOSED if self.compose else 'simulator'
+        if self.telemetry:
+            return None
+        return 'replay' if self.replay else COMPOSED if self.compose else 'simulator'
 
     def failed(self) -> NodeProcess | None:
         """A process that exited before the clock owner finished, or with an error."""

@@ -1,0 +1,28 @@
+"""Replay in lockstep: the same controller reproduces the recorded commands exactly."""
+
+from __future__ import annotations
+
+import json
+
+from airship_sil.cli import main
+
+
+def test_replay_reproduces_the_commands_and_the_other_controller_differs(
+        start_graph, tmp_path, domain_ids, capsys) -> None:
+    graph = start_graph('recorded', duration_s=1.0, kind='usmc')
+    graph.wait(timeout_s=240)
+    graph.finish()
+    bag = graph.directory / 'bag'
+    for kind in ('usmc', 'smc'):
+        out = tmp_path / f'replay-{kind}'
+        assert main(['replay', str(bag), '--controller', kind, '--out', str(out),
+                     '--domain-id', str(domain_ids()), '--timeout', '240']) == 0
+        result = json.loads((out / 'replay.json').read_text())
+        assert result['steps'] == result['recorded_steps'] == 500
+        if kind == 'usmc':
+            assert result['identical'] is True
+            assert max(result['max_abs_difference'].values()) == 0.0
+        else:
+            assert result['identical'] is False
+            assert max(result['max_abs_difference'].values()) > 1e-6
+    assert 'commands identical: True' in capsys.readouterr().out
