@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
 
 import yaml
 from rosbags.rosbag2 import Reader
+
+from airship_sil.loop import run_scenario
+from airship_sil.metrics import metrics_document
+from airship_sim.scenario import load_scenario
 
 
 def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> None:
@@ -58,6 +63,31 @@ def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path,
     assert nodes['/airship/controller']['ros__parameters']['kind'] == 'smc'
     assert {path.stem for path in (out / 'smc' / 'logs').glob('*.log')} == {
         'recorder', 'observer', 'controller', 'trajectory_generator', 'simulator'}
+
+    report = (out / 'report.html').read_text()
+    for name in ('track', 'actuators', 'lumped_uncertainty', 'sliding_surfaces', 'errors'):
+        png = (out / 'figures' / f'{name}.png').read_bytes()
+        assert png[:8] == b'\x89PNG\r\n\x1a\n' and len(png) > 10_000, name
+        assert f'alt="{name}" src="data:image/png;base64,' in report
+
+    scenario = load_scenario('paper', duration_s=1.0)
+    in_process = metrics_document(scenario, {'smc': run_scenario(scenario, 'smc')},
+                                  scenario.load_vehicle())['controllers']['smc']
+    timing = {'wall_time_s', 'real_time_factor', 'missing_steps'}
+    assert set(in_process) - timing <= set(run)
+    for key in set(in_process) - timing:
+        assert _close(run[key], in_process[key]), key
+
+
+def _close(a: object, b: object) -> bool:
+    """Equal to rounding, recursively through dicts and lists."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b))
+    if isinstance(a, float):
+        return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-9 + 1e-9 * abs(b)
+    return a == b
 
 
 def test_bad_scenario_is_one_line_without_traceback(tmp_path: Path) -> None:
