@@ -111,99 +111,254 @@ def bag_metadata(path: Path) -> dict[str, Any]:
         raise BagError(f'{metadata}: unreadable bag metadata ({exc})') from None
 
 
-def _topic_rows(reader: Reader, topic: str) -> list[tuple[int, bytes]]:
-    connections = [c for c in reader.connections if c.topic == topic]
-    if not connections:
-        return []                      # (rosbags reads every topic when given none)
-    try:
-        return [(leading_stamp_ns(raw), raw) for _, _, raw in reader.messages(connections=connections)]
-    except Exception as exc:                                  # rosbags raises several kinds
-        raise BagError(f'{reader.path}: corrupt data in {topic} ({exc})') from exc
+FieldPath = tuple[object, ...]
+
+
+def _xyz(*prefix: object, axes: str = 'xyz') -> list[FieldPath]:
+    return [(*prefix, axis) for axis in axes]
+
+
+def _items(name: str, indices: range | list[int]) -> list[FieldPath]:
+    return [(name, index) for index in indices]
+
+
+_ODOMETRY = {
+    'position': _xyz('pose', 'pose', 'position'),
+    'quaternion': _xyz('pose', 'pose', 'orientation', axes='xyzw'),
+    'linear': _xyz('twist', 'twist', 'linear'), 'angular': _xyz('twist', 'twist', 'angular'),
+    'pose_variance': [('pose', 'covariance', i) for i in range(0, 36, 7)],
+    'twist_variance': [('twist', 'covariance', i) for i in range(0, 36, 7)],
+}
+_LUMPED = {'force': _xyz('wrench', 'force'), 'torque': _xyz('wrench', 'torque'),
+           'variance': _items('covariance', range(0, 36, 7))}
+#: The fields read from each contract topic, grouped into the arguments of the
+#: airship_msgs.convert *_fields functions (paths into the message; ints index arrays).
+FIELDS: dict[str, dict[str, list[FieldPath]]] = {
+    'nav_msgs/msg/Odometry': _ODOMETRY,
+    'airship_msgs/msg/LumpedUncertainty': _LUMPED,
+    'geometry_msgs/msg/WrenchStamped': {'force': _xyz('wrench', 'force'),
+                                        'torque': _xyz('wrench', 'torque')},
+    'airship_msgs/msg/ActuatorCommand': {'u': [(name,) for name in (
+        'thrust', 'tilt', 'elevator_left', 'elevator_right', 'rudder', 'tail_thrust')]},
+    'airship_msgs/msg/ControllerState': {
+        'surface': _items('sliding_surface', range(6)), 'error': _items('tracking_error', range(6)),
+        'pose': _items('desired_pose', range(6)), 'saturated': _items('saturated', range(6))},
+    'trajectory_msgs/msg/MultiDOFJointTrajectory': {
+        'translation': _xyz('points', 0, 'transforms', 0, 'translation'),
+        'rotation': _xyz('points', 0, 'transforms', 0, 'rotation', axes='xyzw'),
+        'velocity_linear': _xyz('points', 0, 'velocities', 0, 'linear'),
+        'velocity_angular': _xyz('points', 0, 'velocities', 0, 'angular')},
+}
+_BOOLEAN_GROUPS = {'saturated'}
+
+
+def _get(message: Any, path: FieldPath) -> Any:
+    for key in path:
+        message = message[key] if isinstance(key, int) else getattr(message, key)
+    return message
+
+
+def _set(message: Any, path: FieldPath, value: Any) -> None:
+    parent = _get(message, path[:-1])
+    if isinstance(path[-1], int):
+        parent[path[-1]] = value
+    else:
+        setattr(parent, path[-1], value)
+
+
+def _offsets(message_class: Any, sample: bytes, groups: dict[str, list[FieldPath]]
+             ) -> dict[str, list[int]] | None:
+    """Byte offsets of every field in CDR messages laid out like `sample` (found by writing
+    distinct values into a copy and looking for them), or None if they cannot be found."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    if sample[1] != 1:                                         # big-endian CDR: decode one by one
+        return None
+    probe = deserialize_message(sample, message_class)
+    markers = {}
+    for g, (group, paths) in enumerate(groups.items()):
+        for i, path in enumerate(paths):
+            if group in _BOOLEAN_GROUPS:
+                _set(probe, path, False)
+            else:
+                markers[group, i] = 1.0e15 + 1000.0 * g + i
+                _set(probe, path, markers[group, i])
+    plain = serialize_message(probe)
+    if len(plain) != len(sample):
+        return None
+    offsets: dict[str, list[int]] = {group: [] for group in groups}
+    for group, paths in groups.items():
+        for i, path in enumerate(paths):
+            if group in _BOOLEAN_GROUPS:
+                _set(probe, path, True)
+                flagged = serialize_message(probe)
+                _set(probe, path, False)
+                changed = [k for k in range(len(plain)) if plain[k] != flagged[k]]
+                if len(changed) != 1:
+                    return None
+                offsets[group].append(changed[0])
+            else:
+                offset = plain.find(struct.pack('<d', markers[group, i]))
+                if offset < 0:
+                    return None
+                offsets[group].append(offset)
+    return offsets
+
+
+def decode_columns(message_class: Any, type_name: str, raws: list[bytes]) -> dict[str, np.ndarray]:
+    """The FIELDS of `raws` (CDR messages of one topic) as arrays of shape (messages, k):
+    straight from the bytes when every message has one layout (the graph's do), else message
+    by message."""
+    from rclpy.serialization import deserialize_message
+
+    groups = FIELDS[type_name]
+    offsets = _offsets(message_class, raws[0], groups) if raws else None
+    if offsets is not None and len({len(raw) for raw in raws}) == 1:
+        table = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(len(raws), len(raws[0]))
+        columns = {}
+        for group, starts in offsets.items():
+            if group in _BOOLEAN_GROUPS:
+                columns[group] = table[:, starts].astype(float)
+            else:
+                columns[group] = np.stack([table[:, o:o + 8].copy().view('<f8')[:, 0] for o in starts],
+                                          axis=1)
+        return columns
+    messages = [deserialize_message(raw, message_class) for raw in raws]
+    return {group: np.array([[float(_get(message, path)) for path in paths] for message in messages],
+                            dtype=float).reshape(len(messages), len(paths))
+            for group, paths in groups.items()}
 
 
 def read_run(path: Path, observation_points: dict[str, float],
              namespace: str = contract.NAMESPACE) -> RunLog:
     """The signals of one recorded run, one row per step of truth/odom, in the cores' frames
-    (converted back through airship_msgs.convert, the same functions the nodes use). Steps a
-    topic lacks are NaN; `extra['missing_steps']` counts them per topic; `extra['diagnostics']`
-    holds the last /diagnostics values of each node."""
+    (converted back through the airship_msgs.convert functions the nodes use, one call per
+    topic). Steps a topic lacks are NaN; `extra['missing_steps']` counts them per topic;
+    `extra['diagnostics']` holds the last /diagnostics values of each node."""
     from rclpy.serialization import deserialize_message
-
-    def rows(topic: contract.Topic) -> tuple[np.ndarray, list[Any]]:
-        items = _topic_rows(reader, topic.resolved(namespace))
-        message_class = topic.message_class()
-        return (np.array([ns for ns, _ in items], dtype=np.int64),
-                [deserialize_message(raw, message_class) for _, raw in items])
 
     try:
         reader = Reader(Path(path))
         reader.open()
     except Exception as exc:                                  # rosbags raises several kinds
         raise BagError(f'{path}: cannot open the bag ({exc})') from exc
-    try:
-        steps_ns, truth = rows(contract.TRUTH_ODOM)
-        if not truth:
-            raise BagError(f'{path}: no {contract.TRUTH_ODOM.resolved(namespace)} messages')
-        kind = 'unknown'
-        signals = {name: np.full((len(truth), width), np.nan) for name, width in SIGNALS.items()}
-        missing: dict[str, int] = {}
-
-        def fill(topic: contract.Topic, unpack: Callable[[Any], dict[str, np.ndarray]]) -> None:
-            stamps, messages = rows(topic)
-            index = np.searchsorted(steps_ns, stamps)
-            known = (index < len(steps_ns)) & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == stamps)
-            for row, message, ok in zip(index, messages, known):
-                if ok:
-                    for name, value in unpack(message).items():
-                        signals[name][row] = value
-            missing[topic.name] = int(len(steps_ns) - np.count_nonzero(known))
-
-        def odometry(prefix: str) -> Callable[[Any], dict[str, np.ndarray]]:
-            def unpack(message: Any) -> dict[str, np.ndarray]:
-                _, eta, nu, _ = convert.odometry_arrays(message)
-                return {f'{prefix}_eta': eta, f'{prefix}_nu': nu}
-            return unpack
-
-        def lumped(name: str) -> Callable[[Any], dict[str, np.ndarray]]:
-            def unpack(message: Any) -> dict[str, np.ndarray]:
-                _, value, covariance = convert.lumped_uncertainty_arrays(message)
-                values = {name: value}
-                if name.startswith('estimate'):
-                    values[f'{name}_std'] = np.sqrt(np.maximum(np.diag(covariance), 0.0))
-                return values
-            return unpack
-
-        def reference(message: Any) -> dict[str, np.ndarray]:
-            _, eta, eta_dot, _ = convert.reference_arrays(message)
-            return {'reference_eta': eta, 'reference_eta_dot': eta_dot}
-
-        def controller_state(message: Any) -> dict[str, np.ndarray]:
-            nonlocal kind
-            kind = message.controller
-            _, surface, error, eta_d, saturated = convert.controller_state_arrays(message)
-            return {'sliding_surface': surface, 'tracking_error': error,
-                    'controller_eta_d': eta_d, 'saturated': saturated}
-
-        signals['t'][:, 0] = steps_ns / 1e9
-        fill(contract.TRUTH_ODOM, odometry('true'))
-        fill(contract.ODOM, odometry('measured'))
-        fill(contract.ESTIMATE_ODOM, odometry('estimate'))
-        fill(contract.TRUTH_LUMPED_UNCERTAINTY, lumped('true_lumped_uncertainty'))
-        fill(contract.ESTIMATE_LUMPED_UNCERTAINTY, lumped('estimate_lumped_uncertainty'))
-        fill(contract.REFERENCE, reference)
-        fill(contract.ACTUATORS, lambda m: {'command': convert.actuator_array(m)[1]})
-        fill(contract.APPLIED, lambda m: {'applied': convert.actuator_array(m)[1]})
-        fill(contract.WRENCH, lambda m: {'wrench': convert.wrench_array(m)[1]})
-        fill(contract.CONTROLLER_STATE, controller_state)
-        diagnostics: dict[str, dict[str, str]] = {}
-        for array in rows(contract.DIAGNOSTICS)[1]:
-            for status in array.status:
-                diagnostics[status.name] = {item.key: item.value for item in status.values}
+    names = {topic.resolved(namespace): topic.name for topic in contract.TOPICS}
+    rows: dict[str, list[tuple[int, bytes]]] = {topic.name: [] for topic in contract.TOPICS}
+    try:                                        # one pass: rosbags scans every chunk per query
+        for connection, _, raw in reader.messages():
+            if connection.topic in names:
+                rows[names[connection.topic]].append((leading_stamp_ns(raw), raw))
+    except Exception as exc:                                  # rosbags raises several kinds
+        raise BagError(f'{path}: corrupt data ({exc})') from exc
     finally:
         reader.close()
+    truth = rows[contract.TRUTH_ODOM.name]
+    if not truth:
+        raise BagError(f'{path}: no {contract.TRUTH_ODOM.resolved(namespace)} messages')
+    steps_ns = np.array([ns for ns, _ in truth], dtype=np.int64)
+    signals = {name: np.full((len(truth), width), np.nan) for name, width in SIGNALS.items()}
+    signals['t'][:, 0] = steps_ns / 1e9
+    missing: dict[str, int] = {}
+
+    def fill(topic: contract.Topic, unpack: Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]) -> None:
+        items = rows[topic.name]
+        stamps = np.array([ns for ns, _ in items], dtype=np.int64)
+        index = np.searchsorted(steps_ns, stamps)
+        known = (index < len(steps_ns)) & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == stamps)
+        missing[topic.name] = int(len(steps_ns) - np.count_nonzero(known))
+        if not items:
+            return
+        columns = decode_columns(topic.message_class(), topic.type_name, [raw for _, raw in items])
+        for name, values in unpack(columns).items():
+            signals[name][index[known]] = values[known]
+
+    def odometry(prefix: str) -> Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]:
+        def unpack(c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+            eta, nu, _ = convert.odometry_fields(c['position'], c['quaternion'], c['linear'],
+                                                 c['angular'], c['pose_variance'], c['twist_variance'])
+            return {f'{prefix}_eta': eta, f'{prefix}_nu': nu}
+        return unpack
+
+    def lumped(name: str) -> Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]:
+        def unpack(c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+            values = {name: convert.body_wrench_fields(c['force'], c['torque'])}
+            if name.startswith('estimate'):            # FLU <-> FRD flips signs only: same variances
+                values[f'{name}_std'] = np.sqrt(np.maximum(c['variance'], 0.0))
+            return values
+        return unpack
+
+    def reference(c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {'reference_eta': convert.reference_pose_fields(c['translation'], c['rotation']),
+                'reference_eta_dot': convert.earth_rates_fields(c['velocity_linear'],
+                                                                c['velocity_angular'])}
+
+    def controller_state(c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        surface, error, eta_d = convert.controller_state_fields(c['surface'], c['error'], c['pose'])
+        return {'sliding_surface': surface, 'tracking_error': error, 'controller_eta_d': eta_d,
+                'saturated': c['saturated']}
+
+    fill(contract.TRUTH_ODOM, odometry('true'))
+    fill(contract.ODOM, odometry('measured'))
+    fill(contract.ESTIMATE_ODOM, odometry('estimate'))
+    fill(contract.TRUTH_LUMPED_UNCERTAINTY, lumped('true_lumped_uncertainty'))
+    fill(contract.ESTIMATE_LUMPED_UNCERTAINTY, lumped('estimate_lumped_uncertainty'))
+    fill(contract.REFERENCE, reference)
+    fill(contract.ACTUATORS, lambda c: {'command': c['u']})
+    fill(contract.APPLIED, lambda c: {'applied': c['u']})
+    fill(contract.WRENCH, lambda c: {'wrench': convert.body_wrench_fields(c['force'], c['torque'])})
+    fill(contract.CONTROLLER_STATE, controller_state)
+    states = rows[contract.CONTROLLER_STATE.name]
+    kind = (deserialize_message(states[0][1], contract.CONTROLLER_STATE.message_class()).controller
+            if states else 'unknown')
+    diagnostics: dict[str, dict[str, str]] = {}
+    for _, raw in rows[contract.DIAGNOSTICS.name]:
+        for status in deserialize_message(raw, contract.DIAGNOSTICS.message_class()).status:
+            diagnostics[status.name] = {item.key: item.value for item in status.values}
     log = RunLog(kind, signals, observation_points)
     loop_wall_time = diagnostics.get(f'{namespace}/simulator', {}).get('wall_time_s')
     log.wall_time_s = float(loop_wall_time) if loop_wall_time is not None else 0.0
     log.extra['missing_steps'] = missing
     log.extra['diagnostics'] = diagnostics      # the last status of each node
     return log
+
+
+def write_run_bag(log: RunLog, path: Path, run_metadata: dict[str, Any],
+                  skip: tuple[contract.Topic, ...] = (), steps: int | None = None) -> Path:
+    """Write the signals of an in-process run as the graph would have published them (through
+    airship_msgs.convert), into a bag like the recorder's; `skip` leaves topics out, `steps`
+    only the first steps."""
+    from rclpy.serialization import serialize_message
+
+    topics = [topic for topic in contract.TOPICS if topic not in skip and topic is not contract.DIAGNOSTICS]
+    writer = BagWriter(path, {topic.resolved(): topic.type_name for topic in topics})
+    zero = np.zeros(6)
+    kind = log.controller
+    for k in range(len(log['t']) if steps is None else steps):
+        t = float(log['t'][k, 0])
+        builders: dict[contract.Topic, Callable[[], Any]] = {
+            contract.CLOCK: lambda: convert.clock_message(t),
+            contract.ODOM: lambda: convert.odometry_message(t, log['measured_eta'][k], log['measured_nu'][k]),
+            contract.TRUTH_ODOM: lambda: convert.odometry_message(t, log['true_eta'][k], log['true_nu'][k]),
+            contract.ESTIMATE_ODOM: lambda: convert.odometry_message(t, log['estimate_eta'][k],
+                                                                     log['estimate_nu'][k]),
+            contract.TRUTH_LUMPED_UNCERTAINTY: lambda: convert.lumped_uncertainty_message(
+                t, log['true_lumped_uncertainty'][k]),
+            contract.ESTIMATE_LUMPED_UNCERTAINTY: lambda: convert.lumped_uncertainty_message(
+                t, log['estimate_lumped_uncertainty'][k],
+                np.diag(log['estimate_lumped_uncertainty_std'][k] ** 2)),
+            contract.REFERENCE: lambda: convert.reference_message(
+                t, log['reference_eta'][k], log['reference_eta_dot'][k], zero),
+            contract.ACTUATORS: lambda: convert.actuator_message(t, log['command'][k]),
+            contract.APPLIED: lambda: convert.actuator_message(t, log['applied'][k]),
+            contract.WRENCH: lambda: convert.wrench_message(t, log['wrench'][k]),
+            contract.CONTROLLER_STATE: lambda: convert.controller_state_message(
+                t, kind, log['sliding_surface'][k], log['tracking_error'][k],
+                log['controller_eta_d'][k], log['saturated'][k]),
+        }
+        for topic in topics:
+            writer.write(topic.resolved(), round(t * 1e9), serialize_message(builders[topic]()))
+        if k % 10 == 0:
+            writer.flush()
+    (path / RUN_METADATA_FILE).write_text(json.dumps(run_metadata) + '\n')
+    writer.close({RUN_METADATA_KEY: json.dumps(run_metadata)})
+    return path

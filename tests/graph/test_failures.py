@@ -19,7 +19,8 @@ LOOP_TOPICS = len(contract.TOPICS) - 1            # all but /diagnostics: one me
 def wait_for_sim_time(graph, listener: GraphListener, t_s: float, timeout_s: float = 120) -> None:
     deadline = time.monotonic() + timeout_s
     while (listener.clock_ns or 0) < t_s * 1e9:
-        assert time.monotonic() < deadline, 'the graph did not get going'
+        assert time.monotonic() < deadline, 'the graph did not get going:\n' + '\n'.join(
+            f'{name}:\n{process.last_lines(5)}' for name, process in graph.processes.items())
         assert graph.failed() is None, graph.failed().last_lines()
         listener.poll(timeout_s=0.05, callbacks=500)
 

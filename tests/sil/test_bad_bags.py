@@ -6,12 +6,10 @@ import json
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
-from rclpy.serialization import serialize_message
 
-from airship_msgs import contract, convert
-from airship_sil.bag import BagWriter
+from airship_msgs import contract
+from airship_sil.bag import write_run_bag
 from airship_sil.cli import main
 from airship_sil.loop import run_scenario
 from airship_sim.scenario import load_scenario
@@ -20,39 +18,10 @@ DURATION_S = 0.4
 
 
 def write_bag(path: Path, skip: tuple[contract.Topic, ...] = (), steps: int | None = None) -> Path:
-    """A bag as the recorder writes it, from a short in-process run (messages built by convert)."""
+    """A bag as the recorder writes it, from a short in-process run."""
     log = run_scenario(load_scenario('paper', duration_s=DURATION_S), 'usmc')
-    topics = [topic for topic in contract.TOPICS if topic not in skip]
-    writer = BagWriter(path, {topic.resolved(): topic.type_name for topic in topics})
-    zero = np.zeros(6)
-    for k in range(len(log['t']) if steps is None else steps):
-        t = float(log['t'][k, 0])
-        messages = {
-            contract.CLOCK: convert.clock_message(t),
-            contract.ODOM: convert.odometry_message(t, log['measured_eta'][k], log['measured_nu'][k]),
-            contract.TRUTH_ODOM: convert.odometry_message(t, log['true_eta'][k], log['true_nu'][k]),
-            contract.ESTIMATE_ODOM: convert.odometry_message(t, log['estimate_eta'][k], log['estimate_nu'][k]),
-            contract.TRUTH_LUMPED_UNCERTAINTY: convert.lumped_uncertainty_message(t, log['true_lumped_uncertainty'][k]),
-            contract.ESTIMATE_LUMPED_UNCERTAINTY: convert.lumped_uncertainty_message(
-                t, log['estimate_lumped_uncertainty'][k]),
-            contract.REFERENCE: convert.reference_message(t, log['reference_eta'][k],
-                                                          log['reference_eta_dot'][k], zero),
-            contract.ACTUATORS: convert.actuator_message(t, log['command'][k]),
-            contract.APPLIED: convert.actuator_message(t, log['applied'][k]),
-            contract.WRENCH: convert.wrench_message(t, log['wrench'][k]),
-            contract.CONTROLLER_STATE: convert.controller_state_message(
-                t, 'usmc', log['sliding_surface'][k], log['tracking_error'][k],
-                log['controller_eta_d'][k], log['saturated'][k]),
-        }
-        for topic, message in messages.items():
-            if topic in topics:
-                writer.write(topic.resolved(), round(t * 1e9), serialize_message(message))
-        writer.flush()
-    run = json.dumps({'scenario_source': 'paper', 'duration_s': DURATION_S, 'seed': 0,
-                      'controller': 'usmc'})
-    (path / 'airship_sil_run.json').write_text(run)
-    writer.close({'airship_sil.run': run})
-    return path
+    run = {'scenario_source': 'paper', 'duration_s': DURATION_S, 'seed': 0, 'controller': 'usmc'}
+    return write_run_bag(log, path, run, skip=skip, steps=steps)
 
 
 @pytest.fixture(scope='module')

@@ -14,11 +14,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 
 from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME
 from airship_msgs.frames import (ANGLE_RATE_SIGNS, body_flu_to_frd, body_frd_to_flu,
-                                 covariance_enu_to_ned, covariance_flu_to_frd,
-                                 covariance_frd_to_flu, covariance_ned_to_enu, dof_ned_to_enu,
-                                 euler_ned_from_quaternion, position_enu_to_ned,
-                                 position_ned_to_enu, quaternion_from_euler_ned,
-                                 yaw_enu_from_ned)
+                                 covariance_flu_to_frd, covariance_frd_to_flu,
+                                 covariance_ned_to_enu, dof_ned_to_enu, euler_ned_from_quaternion,
+                                 position_enu_to_ned, position_ned_to_enu,
+                                 quaternion_from_euler_ned, variance_enu_to_ned, yaw_enu_from_ned)
 from airship_msgs.msg import ActuatorCommand, ControllerState, LumpedUncertainty
 
 NANOSECONDS = 1_000_000_000
@@ -74,18 +73,27 @@ def odometry_message(t_s: float, eta: np.ndarray, nu: np.ndarray,
     return message
 
 
+def odometry_fields(position: np.ndarray, quaternion: np.ndarray, linear: np.ndarray,
+                    angular: np.ndarray, pose_variance: np.ndarray, twist_variance: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(eta NED, nu FRD, per-axis std of [eta, nu]) from the fields of nav_msgs/Odometry (ENU
+    position, xyzw quaternion, FLU linear and angular twist, covariance diagonals); every
+    argument of shape (..., k), so one call converts a whole recorded topic."""
+    eta = np.concatenate([position_enu_to_ned(position), euler_ned_from_quaternion(quaternion)], axis=-1)
+    nu = np.concatenate([body_flu_to_frd(linear), body_flu_to_frd(angular)], axis=-1)
+    variance = np.concatenate([variance_enu_to_ned(pose_variance), twist_variance], axis=-1)
+    return eta, nu, np.sqrt(np.maximum(variance, 0.0))
+
+
 def odometry_arrays(message: Odometry) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     """(t_s, eta NED, nu FRD, per-axis std of [eta, nu]) from nav_msgs/Odometry."""
-    pose = message.pose.pose
-    position = position_enu_to_ned([pose.position.x, pose.position.y, pose.position.z])
+    pose, twist = message.pose.pose, message.twist.twist
     q = pose.orientation
-    eta = np.concatenate([position, euler_ned_from_quaternion([q.x, q.y, q.z, q.w])])
-    twist = message.twist.twist
-    nu = np.concatenate([body_flu_to_frd([twist.linear.x, twist.linear.y, twist.linear.z]),
-                         body_flu_to_frd([twist.angular.x, twist.angular.y, twist.angular.z])])
-    pose_cov = covariance_enu_to_ned(np.reshape(message.pose.covariance, (6, 6)))
-    twist_cov = covariance_flu_to_frd(np.reshape(message.twist.covariance, (6, 6)))
-    std = np.sqrt(np.maximum(np.concatenate([np.diag(pose_cov), np.diag(twist_cov)]), 0.0))
+    eta, nu, std = odometry_fields(
+        np.array([pose.position.x, pose.position.y, pose.position.z]), np.array([q.x, q.y, q.z, q.w]),
+        np.array([twist.linear.x, twist.linear.y, twist.linear.z]),
+        np.array([twist.angular.x, twist.angular.y, twist.angular.z]),
+        np.asarray(message.pose.covariance)[::7], np.asarray(message.twist.covariance)[::7])
     return seconds(message.header.stamp), eta, nu, std
 
 
@@ -127,11 +135,16 @@ def lumped_uncertainty_message(t_s: float, lumped_uncertainty: np.ndarray,
     return message
 
 
+def body_wrench_fields(force: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """A body wrench [F, M] FRD (N, N m) from its FLU force and torque; shapes (..., 3)."""
+    return np.concatenate([body_flu_to_frd(force), body_flu_to_frd(torque)], axis=-1)
+
+
 def lumped_uncertainty_arrays(message: LumpedUncertainty) -> tuple[float, np.ndarray, np.ndarray]:
     """(t_s, d FRD, 6x6 covariance FRD) from airship_msgs/LumpedUncertainty."""
     w = message.wrench
-    d = np.concatenate([body_flu_to_frd([w.force.x, w.force.y, w.force.z]),
-                        body_flu_to_frd([w.torque.x, w.torque.y, w.torque.z])])
+    d = body_wrench_fields(np.array([w.force.x, w.force.y, w.force.z]),
+                           np.array([w.torque.x, w.torque.y, w.torque.z]))
     covariance = covariance_flu_to_frd(np.reshape(message.covariance, (6, 6)))
     return seconds(message.header.stamp), d, covariance
 
@@ -150,9 +163,8 @@ def wrench_message(t_s: float, wrench: np.ndarray) -> WrenchStamped:
 def wrench_array(message: WrenchStamped) -> tuple[float, np.ndarray]:
     """(t_s, tau FRD) from geometry_msgs/WrenchStamped."""
     w = message.wrench
-    return seconds(message.header.stamp), np.concatenate([
-        body_flu_to_frd([w.force.x, w.force.y, w.force.z]),
-        body_flu_to_frd([w.torque.x, w.torque.y, w.torque.z])])
+    return seconds(message.header.stamp), body_wrench_fields(
+        np.array([w.force.x, w.force.y, w.force.z]), np.array([w.torque.x, w.torque.y, w.torque.z]))
 
 
 def controller_state_message(t_s: float, kind: str, sliding_surface: np.ndarray,
@@ -170,15 +182,24 @@ def controller_state_message(t_s: float, kind: str, sliding_surface: np.ndarray,
     return message
 
 
+def controller_state_fields(sliding_surface: np.ndarray, tracking_error: np.ndarray,
+                            desired_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(s, e, eta_d) in the NED/FRD convention from the fields of airship_msgs/ControllerState;
+    shapes (..., 6)."""
+    pose = np.asarray(desired_pose, dtype=float)
+    eta_d = np.concatenate([position_enu_to_ned(pose[..., :3]), pose[..., 3:4], -pose[..., 4:5],
+                            yaw_enu_from_ned(pose[..., 5:6])], axis=-1)   # the yaw map is its own inverse
+    return dof_ned_to_enu(sliding_surface), dof_ned_to_enu(tracking_error), eta_d
+
+
 def controller_state_arrays(message: ControllerState
                             ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(t_s, sliding surface, tracking error, desired pose eta_d, saturation flags as 0/1), back
     in the NED/FRD convention."""
-    pose = np.asarray(message.desired_pose, dtype=float)
-    eta_d = np.concatenate([position_enu_to_ned(pose[:3]),
-                            [pose[3], -pose[4], yaw_enu_from_ned(pose[5])]])   # its own inverse
-    return (seconds(message.header.stamp), dof_ned_to_enu(np.array(message.sliding_surface)),
-            dof_ned_to_enu(np.array(message.tracking_error)), eta_d,
+    surface, error, eta_d = controller_state_fields(np.array(message.sliding_surface),
+                                                    np.array(message.tracking_error),
+                                                    np.array(message.desired_pose))
+    return (seconds(message.header.stamp), surface, error, eta_d,
             np.asarray(message.saturated, dtype=float))
 
 
@@ -211,10 +232,20 @@ def _earth_twist(rates: np.ndarray) -> Twist:
     return twist
 
 
-def _earth_rates(twist: Twist) -> np.ndarray:
-    return np.concatenate([
-        position_enu_to_ned([twist.linear.x, twist.linear.y, twist.linear.z]),
-        ANGLE_RATE_SIGNS * np.array([twist.angular.x, twist.angular.y, twist.angular.z])])
+def earth_rates_fields(linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
+    """Earth-frame rates of [position, roll, pitch, yaw] (NED) from an ENU twist's linear and
+    angular parts; shapes (..., 3)."""
+    return np.concatenate([position_enu_to_ned(linear), ANGLE_RATE_SIGNS * np.asarray(angular)], axis=-1)
+
+
+def reference_pose_fields(translation: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """eta_d (NED) from the reference point's ENU translation and xyzw rotation; (..., 3/4)."""
+    return np.concatenate([position_enu_to_ned(translation), euler_ned_from_quaternion(rotation)],
+                          axis=-1)
+
+
+def _vector(v: object) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
 
 
 def reference_arrays(message: MultiDOFJointTrajectory) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
@@ -222,8 +253,8 @@ def reference_arrays(message: MultiDOFJointTrajectory) -> tuple[float, np.ndarra
     point = message.points[0]
     transform = point.transforms[0]
     r = transform.rotation
-    eta = np.concatenate([
-        position_enu_to_ned([transform.translation.x, transform.translation.y, transform.translation.z]),
-        euler_ned_from_quaternion([r.x, r.y, r.z, r.w])])
-    return (seconds(message.header.stamp), eta, _earth_rates(point.velocities[0]),
-            _earth_rates(point.accelerations[0]))
+    eta = reference_pose_fields(_vector(transform.translation), np.array([r.x, r.y, r.z, r.w]))
+    velocity, acceleration = point.velocities[0], point.accelerations[0]
+    return (seconds(message.header.stamp), eta,
+            earth_rates_fields(_vector(velocity.linear), _vector(velocity.angular)),
+            earth_rates_fields(_vector(acceleration.linear), _vector(acceleration.angular)))
