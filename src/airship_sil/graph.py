@@ -177,7 +177,7 @@ class Graph:
     def finish(self) -> None:
         """After the last step: stop the loop, then the recorder (it writes what it has left)."""
         loop = [p for name, p in self.processes.items() if name != 'recorder']
-        self._signal(loop, grace_s=5.0)
+        self._signal(loop, grace_s=15.0)            # they wait until the recorder has all
         if 'recorder' in self.processes:
             self._signal([self.processes['recorder']], grace_s=20.0)
 

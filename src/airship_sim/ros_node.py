@@ -143,7 +143,7 @@ class Diagnostics:
         self._publisher.publish(array)
 
 
-def flush_publishers(nodes: Sequence[Node], timeout_s: float = 1.5) -> None:
+def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
     """Wait (at most `timeout_s` in all) until every reliable message these nodes published has
     been acknowledged, by the recorder above all, so that leaving loses nothing."""
     deadline = time.monotonic() + timeout_s
