@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -31,6 +32,11 @@ from airship_sim.scenario import Scenario, load_scenario
 
 REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
+
+
+def default_domain_id() -> int:
+    """A ROS domain id for this run, 1-99 from the process id (tests use 100-219)."""
+    return 1 + os.getpid() % 99
 
 
 def _scenario_from(args: argparse.Namespace) -> Scenario:
@@ -98,7 +104,7 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
     bag = directory / 'bag'
     parameters = parameter_file(directory / 'ros_parameters.yaml', graph_parameters(
         args.scenario, scenario, observer_config, controller_config, bag, realtime=args.realtime))
-    domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
+    domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     graph = Graph(directory, parameters, domain_id, compose=args.compose)
     monitor = GraphListener(domain_id)
     task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
@@ -145,7 +151,7 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
                                   watchdog_timeout_s=args.watchdog_timeout)
     for node in ('observer', 'trajectory_generator', 'recorder'):
         parameters[node]['odometry_qos'] = args.odometry_qos
-    domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
+    domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
                   domain_id, telemetry=True)
     print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
@@ -247,7 +253,7 @@ def replay_bag(args: argparse.Namespace) -> int:
                                   out / 'bag')
     del parameters['simulator']
     parameters['replay'] = {'await_recorder': True, 'bag': str(bag)}
-    domain_id = args.domain_id if args.domain_id is not None else 1 + os.getpid() % 200
+    domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
                   replay=True)
     try:
@@ -326,6 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; configuration and model errors are reported in one line, exit code 2."""
     args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)   # stop the graph as on Ctrl-C
     try:
         return int(args.handler(args))
     except (ConfigError, PlantDivergedError, BagError) as exc:
