@@ -7,7 +7,6 @@ Figures go to benchmarks/results/graph.json. `python benchmarks/bench_graph.py [
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import subprocess

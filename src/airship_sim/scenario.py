@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 from pydantic.dataclasses import dataclass
 
-from airship_sim.config import (FILE_CONFIG, ConfigError, NonNegative, Positive, Real,
+from airship_sim.config import (FILE_CONFIG, ConfigError, NonNegative, Real,
                                 packaged_or_path, read_yaml, validate)
 from airship_sim.model import AERO_COEFFICIENTS
 from airship_sim.vehicle import Vehicle, load_vehicle
