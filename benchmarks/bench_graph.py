@@ -52,12 +52,7 @@ def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realt
     directory.mkdir(parents=True)
     graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
                   domain_id, compose=compose, record=record)
-    try:
-        graph.start()
-        graph.wait(timeout_s=900)
-        graph.finish()
-    finally:
-        graph.stop()
+    graph.run(timeout_s=900)
     log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
     seconds = float(re.search(r'done: \d+ steps in ([\d.]+) s', log).group(1))
     return steps / seconds, directory / 'bag'

@@ -108,23 +108,18 @@ def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: st
     graph = Graph(directory, parameters, domain_id, compose=args.compose)
     monitor = GraphListener(domain_id)
     task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
-    clock: list[float] = []
 
     def report() -> None:
         monitor.poll()
-        status = monitor.status('simulator')
+        status = monitor.status('simulator')          # sim time and the loop's wall time, s
         if 'sim_time_s' in status:
             t = float(status['sim_time_s'])
-            clock.append(clock[0] if clock else time.monotonic())
-            factor = t / max(time.monotonic() - clock[0], 1e-9)
+            factor = t / max(float(status['wall_time_s']), 1e-9)
             progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
     try:
-        graph.start()
-        graph.wait(report, timeout_s=args.timeout)
-        graph.finish()
+        graph.run(report, timeout_s=args.timeout)
     finally:
-        graph.stop()
         monitor.close()
     trajectory = make_trajectory(scenario.trajectory)
     log = read_run(bag, trajectory.observation_points)
@@ -158,12 +153,9 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
           f'{args.odometry_qos}), commanding on {contract.ACTUATORS.resolved()}; Ctrl-C stops',
           file=sys.stderr)
     try:
-        graph.start()
-        graph.wait(timeout_s=args.duration)
+        graph.run(timeout_s=args.duration)            # in telemetry, the duration ends it
     except KeyboardInterrupt:
         pass
-    finally:
-        graph.stop(grace_s=5.0)
     print(f'run directory: {out} (bag: {directory / "bag"})')
     return 0
 
@@ -256,12 +248,7 @@ def replay_bag(args: argparse.Namespace) -> int:
     domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
                   replay=True)
-    try:
-        graph.start()
-        graph.wait(timeout_s=args.timeout)
-        graph.finish()
-    finally:
-        graph.stop()
+    graph.run(timeout_s=args.timeout)
     comparison = compare_commands(bag, out / 'bag')
     (out / 'replay.json').write_text(json.dumps(
         {'bag': str(bag), 'recorded_controller': recorded_kind, 'controller': kind,

@@ -174,6 +174,17 @@ class Graph:
                 progress()
             time.sleep(0.05)
 
+    def run(self, progress: Callable[[], None] | None = None, timeout_s: float | None = None
+            ) -> float:
+        """Start, wait (see `wait`), finish; whatever happens, no process is left running."""
+        try:
+            self.start()
+            wall_time_s = self.wait(progress, timeout_s)
+            self.finish()
+            return wall_time_s
+        finally:
+            self.stop()
+
     def finish(self) -> None:
         """After the last step: stop the loop, then the recorder (it writes what it has left)."""
         loop = [p for name, p in self.processes.items() if name != 'recorder']

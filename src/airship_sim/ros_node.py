@@ -15,7 +15,7 @@ from typing import Any
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.executors import Executor
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
@@ -153,10 +153,9 @@ def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
             publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
 
 
-def run(build: Callable[[], Sequence[GraphNode]], args: Sequence[str] | None = None, *,
-        events_executor: bool = True) -> int:
-    """Initialise rclpy, build the nodes and spin them on one executor (rclpy's EventsExecutor
-    unless told otherwise) until SIGINT, SIGTERM or a node's `finished` future (exit code 0).
+def run(build: Callable[[], Sequence[GraphNode]], args: Sequence[str] | None = None) -> int:
+    """Initialise rclpy, build the nodes and spin them on one rclpy EventsExecutor (the fastest
+    here) until SIGINT, SIGTERM or a node's `finished` future (exit code 0).
     Configuration errors are one line on stderr and exit code 2."""
     rclpy.init(args=list(args) if args is not None else None,
                signal_handler_options=SignalHandlerOptions.NO)
@@ -171,7 +170,7 @@ def run(build: Callable[[], Sequence[GraphNode]], args: Sequence[str] | None = N
     nodes: list[GraphNode] = []
     try:
         nodes = list(build())
-        executor = EventsExecutor() if events_executor else SingleThreadedExecutor()
+        executor = EventsExecutor()
         for node in nodes:
             node.finished.add_done_callback(lambda _: request_stop('finished'))
             executor.add_node(node)
