@@ -246,7 +246,7 @@ class ObserverEstimate:
 class LumpedUncertaintyObserver:
     """The observer node's core: odometry and actuator commands in, estimates out.
 
-    `observe(t, eta, nu, std)` predicts from the previous odometry time with the actuators the
+    `observe(stamp_ns, eta, nu, std)` predicts from the previous odometry stamp with the actuators the
     nominal lag model says were applied, then updates with the odometry. `command(u)` records the
     command sent after that odometry; it acts from then on.
     """
@@ -260,7 +260,7 @@ class LumpedUncertaintyObserver:
         else:
             points = MerweScaledSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa)
             self.filter = LumpedUncertaintyUKF(config.nominal_step_s, points, self.params)
-        self._t: float | None = None
+        self._stamp_ns: int | None = None
         self._applied: np.ndarray | None = None
         self._command = np.zeros(6)
         self.covariance_resets = 0
@@ -276,18 +276,19 @@ class LumpedUncertaintyObserver:
         if self._applied is None:
             self._applied = self._command.copy()
 
-    def observe(self, t: float, eta: np.ndarray, nu: np.ndarray,
+    def observe(self, stamp_ns: int, eta: np.ndarray, nu: np.ndarray,
                 std: np.ndarray | None = None) -> ObserverEstimate:
-        """Fuse one odometry sample at time t (s); `std` is its per-axis 1-sigma (zeros or None:
-        the configured default)."""
+        """Fuse one odometry sample stamped `stamp_ns` (integer ns: the time step between two
+        samples is exact); `std` is its per-axis 1-sigma (zeros or None: the configured
+        default)."""
         z = np.concatenate([eta, nu])
         r = self._measurement_noise(std)
         ukf = self.filter
-        if self._t is None:
+        if self._stamp_ns is None:
             ukf.x = np.concatenate([z, np.zeros(6)])
             ukf.P = self._p0.copy()
         else:
-            dt = t - self._t
+            dt = (stamp_ns - self._stamp_ns) / 1e9
             applied = self._applied if self._applied is not None else self._command
             if dt != self._q_step:
                 self._q, self._q_step = self.config.process_covariance(dt), dt
@@ -298,10 +299,10 @@ class LumpedUncertaintyObserver:
             self._guarded(lambda: ukf.predict(dt=dt, applied=applied), mean_only)
             self._applied = model.actuator_lag_exact(applied, self._command, dt, self.params)
             self._guarded(lambda: ukf.update(z, R=r), lambda: None)
-        self._t = t
+        self._stamp_ns = stamp_ns
         self._last_measurement = z
         nis = float(ukf.y @ ukf.SI @ ukf.y)
-        return ObserverEstimate(t, ukf.x[:6].copy(), ukf.x[6:12].copy(), ukf.x[12:].copy(),
+        return ObserverEstimate(stamp_ns / 1e9, ukf.x[:6].copy(), ukf.x[6:12].copy(), ukf.x[12:].copy(),
                                 ukf.P[:12, :12].copy(), ukf.P[12:, 12:].copy(), nis,
                                 self.covariance_resets)
 

@@ -35,7 +35,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
 
 # The contract (topic names, QoS, frames, conversions) ships in the same Python package as the
 # generated messages, so that the interface is defined in one place.
-install(FILES python/frames.py python/contract.py python/convert.py
+file(GLOB contract_modules "${CMAKE_CURRENT_SOURCE_DIR}/python/*.py")
+install(FILES ${contract_modules}
         DESTINATION "${PYTHON_INSTALL_DIR}/${PROJECT_NAME}")
 
 ament_package()

@@ -242,9 +242,7 @@ def replay_bag(args: argparse.Namespace) -> int:
     parameters = graph_parameters(bag_metadata(bag)['scenario_source'], scenario,
                                   load_observer_config(args.observer_params),
                                   load_controller_config(args.controller_params, kind=kind),
-                                  out / 'bag')
-    del parameters['simulator']
-    parameters['replay'] = {'await_recorder': True, 'bag': str(bag)}
+                                  out / 'bag', replay=bag)
     domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
                   replay=True)

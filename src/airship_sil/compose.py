@@ -1,6 +1,6 @@
 """The four nodes of the loop in one process on one executor (rclpy's EventsExecutor).
 
-Same nodes, same parameters file, same messages as the multi-process graph; only the transport
+Same steps, same parameters file, same messages as the multi-process graph; only the transport
 between them changes. `python -m airship_sil.compose --ros-args --params-file FILE`.
 """
 
@@ -8,16 +8,18 @@ from __future__ import annotations
 
 import sys
 
-from airship_controller.node import ControllerNode
-from airship_controller.trajectory_node import TrajectoryNode
-from airship_estimator.node import ObserverNode
-from airship_sim.node import SimulatorNode
-from airship_sim.ros_node import run
+from airship_controller.node import ControllerStep
+from airship_controller.trajectory_node import TrajectoryStep
+from airship_estimator.node import ObserverStep
+from airship_runtime.ros import NodeRuntime, run
+from airship_sim.node import SimulatorStep
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(lambda: [ObserverNode(), ControllerNode(), TrajectoryNode(), SimulatorNode()],
-               args if args is not None else sys.argv)
+def main() -> int:
+    return run(lambda: [NodeRuntime('observer', ObserverStep.from_parameters),
+                        NodeRuntime('controller', ControllerStep.from_parameters),
+                        NodeRuntime('trajectory_generator', TrajectoryStep.from_parameters),
+                        NodeRuntime('simulator', SimulatorStep.from_parameters)], sys.argv)
 
 
 if __name__ == '__main__':

@@ -259,19 +259,22 @@ class GraphListener:
 
 def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
                      controller_config: Any, bag: Path, *, realtime: bool = False,
-                     record: bool = True, telemetry: bool = False,
+                     record: bool = True, telemetry: bool = False, replay: Path | None = None,
                      watchdog_timeout_s: float = 0.5) -> dict[str, dict[str, Any]]:
     """The resolved ROS parameters of every node of one graph run (scenario_source: packaged
-    name or path; the configs are the validated dataclasses). Telemetry: odometry from outside
-    with the sensor-data QoS, no lockstep, reference timed by the odometry, watchdog on."""
+    name or path; the configs are the validated dataclasses). Every node gets the graph's
+    parameters (`source`, `record`, `realtime`), from which it builds the same topology.
+    Telemetry: odometry from outside with the sensor-data QoS, the watchdog on. Replay: the
+    bag `replay` takes the simulator's place."""
     from airship_sil.rundir import plain
 
-    graph = {'await_recorder': record}
+    source_kind = 'telemetry' if telemetry else 'replay' if replay is not None else 'simulator'
+    graph = {'source': source_kind, 'record': record, 'realtime': realtime}
     source = Path(scenario_source)
     scenario_source = str(source.resolve()) if source.is_file() else str(scenario_source)
     parameters = {
         'simulator': {**graph, 'scenario': scenario_source, 'duration_s': scenario.duration_s,
-                      'seed': scenario.seed, 'realtime': realtime},
+                      'seed': scenario.seed},
         'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
         'controller': {**graph, 'vehicle': str(scenario.vehicle), **plain(controller_config)},
         'trajectory_generator': {**graph, 'scenario': scenario_source},
@@ -282,9 +285,11 @@ def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
             'source': 'telemetry' if telemetry else 'simulator'})},
     }
     if telemetry:
-        parameters['observer'].update(lockstep=False, odometry_qos='sensor_data')
-        parameters['trajectory_generator'].update(time_source='odometry', odometry_qos='sensor_data')
-        parameters['controller'].update(await_plant=False, watchdog_timeout_s=watchdog_timeout_s)
+        parameters['observer'].update(odometry_qos='sensor_data')
+        parameters['controller'].update(watchdog_timeout_s=watchdog_timeout_s)
         parameters['recorder']['odometry_qos'] = 'sensor_data'
+    if telemetry or replay is not None:
         del parameters['simulator']
+    if replay is not None:
+        parameters['replay'] = {**graph, 'bag': str(replay)}
     return parameters

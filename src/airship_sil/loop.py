@@ -1,4 +1,4 @@
-"""The closed loop in one process, stepping exactly as the node graph does (no ROS).
+"""The closed loop in one process: the graph's step functions and join rules, without ROS.
 
 Step k at t_k = k h: the plant reports odometry of t_k; the trajectory gives the reference of t_k;
 the observer predicts from t_k-1 with the command of step k-1 and updates with the odometry; the
@@ -15,10 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from airship_controller.smc import ControllerConfig, SlidingModeController, load_controller_config
-from airship_controller.trajectory import TrajectoryGenerator, make_trajectory
-from airship_estimator.ukf import LumpedUncertaintyObserver, ObserverConfig, load_observer_config
-from airship_sim.plant import Plant
+from airship_controller.node import ControllerStep
+from airship_controller.smc import ControllerConfig, load_controller_config
+from airship_controller.trajectory import TrajectoryGenerator
+from airship_controller.trajectory_node import TrajectoryStep
+from airship_estimator.node import ObserverStep
+from airship_estimator.ukf import ObserverConfig, load_observer_config
+from airship_runtime.inprocess import run_in_process
+from airship_runtime.step import Step
+from airship_runtime.topology import topology
+from airship_sim.node import SimulatorStep
 from airship_sim.scenario import Scenario
 
 #: Logged signals and their widths; all in the cores' frames and SI units.
@@ -58,49 +64,72 @@ class RunLog:
         np.savez_compressed(path, **self.signals)
 
 
+#: Where each logged signal comes from: (topic, array of its decoded message). The in-process
+#: loop and the bag reader both fill the log through this table.
+SOURCES_OF_SIGNALS: dict[str, tuple[str, str]] = {
+    'true_eta': ('truth/odom', 'eta'), 'true_nu': ('truth/odom', 'nu'),
+    'measured_eta': ('odom', 'eta'), 'measured_nu': ('odom', 'nu'),
+    'reference_eta': ('reference', 'eta'), 'reference_eta_dot': ('reference', 'eta_dot'),
+    'controller_eta_d': ('control/state', 'eta_d'),
+    'estimate_eta': ('estimate/odom', 'eta'), 'estimate_nu': ('estimate/odom', 'nu'),
+    'estimate_lumped_uncertainty': ('estimate/lumped_uncertainty', 'lumped_uncertainty'),
+    'estimate_lumped_uncertainty_std': ('estimate/lumped_uncertainty', 'std'),
+    'true_lumped_uncertainty': ('truth/lumped_uncertainty', 'lumped_uncertainty'),
+    'command': ('control/actuators', 'u'), 'applied': ('actuators/applied', 'u'),
+    'wrench': ('control/wrench', 'wrench'),
+    'sliding_surface': ('control/state', 'sliding_surface'),
+    'tracking_error': ('control/state', 'tracking_error'),
+    'saturated': ('control/state', 'saturated'),
+}
+#: Signals of poses whose angles are logged wrapped to [-pi, pi) (the trajectory's heading is
+#: continuous; a quaternion on the wire is not).
+WRAPPED_POSES = ('reference_eta', 'controller_eta_d')
+
+
+def wrap_pose_angles(signals: dict[str, np.ndarray]) -> None:
+    """Wrap the angle columns of WRAPPED_POSES in place."""
+    for name in WRAPPED_POSES:
+        signals[name][:, 3:6] = (signals[name][:, 3:6] + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def loop_steps(scenario: Scenario, controller_config: ControllerConfig,
+               observer_config: ObserverConfig) -> dict[str, Step]:
+    """The step functions of the simulation graph's nodes, by node name."""
+    simulator = SimulatorStep(scenario)
+    vehicle = simulator.plant.vehicle
+    return {'simulator': simulator, 'observer': ObserverStep(vehicle, observer_config),
+            'controller': ControllerStep(vehicle, controller_config),
+            'trajectory_generator': TrajectoryStep(scenario.trajectory)}
+
+
 def run_closed_loop(scenario: Scenario, controller_config: ControllerConfig,
                     observer_config: ObserverConfig,
                     progress: Callable[[float], None] | None = None) -> RunLog:
-    """Fly `scenario` with the controller and observer cores; the log of every step."""
-    plant = Plant(scenario)
-    trajectory: TrajectoryGenerator = make_trajectory(scenario.trajectory)
-    observer = LumpedUncertaintyObserver(plant.vehicle, observer_config)
-    controller = SlidingModeController(plant.vehicle, controller_config)
+    """Fly `scenario` through the graph's steps and join rules in this process; the log of
+    every step."""
+    steps = loop_steps(scenario, controller_config, observer_config)
+    trajectory: TrajectoryGenerator = steps['trajectory_generator'].trajectory
     log = RunLog.allocate(controller_config.kind, scenario.steps, trajectory.observation_points)
-    s = log.signals
+    period_ns = round(scenario.step_s * 1e9)
     report_every = max(1, round(1.0 / scenario.step_s))
+    columns: dict[str, list[tuple[np.ndarray, str]]] = {}
+    for signal, (topic, key) in SOURCES_OF_SIGNALS.items():
+        columns.setdefault(topic, []).append((log.signals[signal], key))
+
+    def record(topic: str, stamp: int, arrays: dict[str, np.ndarray]) -> None:
+        k = stamp // period_ns
+        for column, key in columns.get(topic, ()):
+            column[k] = arrays[key]
+        if topic == '/clock':
+            log.signals['t'][k] = stamp / 1e9
+            if progress is not None and k % report_every == 0:
+                progress(stamp / 1e9)
+
     start = time.perf_counter()
-    for k in range(scenario.steps):
-        odometry = plant.measured_odometry()
-        reference = trajectory.reference(odometry.t)
-        estimate = observer.observe(odometry.t, odometry.eta, odometry.nu, odometry.std)
-        output = controller.command(odometry.t, estimate.eta, estimate.nu, reference,
-                                    estimate.lumped_uncertainty)
-        observer.command(output.command)
-        s['t'][k] = odometry.t
-        s['true_eta'][k] = plant.x[:6]
-        s['true_nu'][k] = plant.x[6:12]
-        s['measured_eta'][k] = odometry.eta
-        s['measured_nu'][k] = odometry.nu
-        s['reference_eta'][k] = reference.eta
-        s['reference_eta_dot'][k] = reference.eta_dot
-        s['controller_eta_d'][k] = output.eta_d
-        s['estimate_eta'][k] = estimate.eta
-        s['estimate_nu'][k] = estimate.nu
-        s['estimate_lumped_uncertainty'][k] = estimate.lumped_uncertainty
-        s['estimate_lumped_uncertainty_std'][k] = np.sqrt(np.diag(estimate.lumped_uncertainty_covariance))
-        s['true_lumped_uncertainty'][k] = plant.true_lumped_uncertainty()
-        s['command'][k] = output.command
-        s['applied'][k] = plant.applied_actuators()
-        s['wrench'][k] = output.wrench
-        s['sliding_surface'][k] = output.sliding_surface
-        s['tracking_error'][k] = output.tracking_error
-        s['saturated'][k] = output.saturated
-        plant.step(output.command)
-        if progress is not None and k % report_every == 0:
-            progress(plant.t)
+    run_in_process(topology('simulator'), steps, record)
     log.wall_time_s = time.perf_counter() - start
-    log.covariance_resets = observer.covariance_resets
+    wrap_pose_angles(log.signals)
+    log.covariance_resets = steps['observer'].observer.covariance_resets
     return log
 
 

@@ -19,24 +19,28 @@ from pathlib import Path
 
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import Executor
+from rclpy.node import Node
 
 from airship_msgs import contract
-from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter, leading_stamp_ns
-from airship_sim.config import ConfigError
-from airship_sim.ros_node import Diagnostics, GraphNode, node_qos, run
+from airship_msgs.codec import CodecError, message_class, stamp_ns
+from airship_runtime.ros import Diagnostics, node_parameters, ros_qos, run
+from airship_runtime.step import ConfigError
+from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter
 
 
-class RecorderNode(GraphNode):
+class RecorderNode(Node):
     """Subscribes every contract topic (raw) and writes what arrives."""
 
     def __init__(self) -> None:
-        super().__init__('recorder')
+        super().__init__('recorder', namespace=contract.NAMESPACE,
+                         automatically_declare_parameters_from_overrides=True)
+        self.settings = node_parameters(self)
         if 'bag' not in self.settings:
             raise ConfigError('recorder: parameter bag (the bag directory to create) is required')
         bag = Path(self.settings['bag'])
         if bag.exists():
             raise ConfigError(f'recorder: bag {bag} exists already; give a new directory')
-        flush_period_s = float(self.settings.get('flush_period_s', 0.02))
+        flush_period_s = float(self.settings.get('flush_period_s', 0.02))  # s of sim time
         if not 0.0 < flush_period_s <= 1.0:
             raise ConfigError(f'recorder: flush_period_s is {flush_period_s}; allowed: 0 < s <= 1')
         self._flush_ns = round(flush_period_s * 1e9)
@@ -45,15 +49,20 @@ class RecorderNode(GraphNode):
         self._run_metadata = str(self.settings.get('run_metadata', '{}'))
         (bag / RUN_METADATA_FILE).write_text(self._run_metadata + '\n')
         self.lost = dict.fromkeys(topics, 0)
+        self.undecodable = 0
         self._closed = False
         self._next_flush_ns = self._flush_ns
         self._last_receive = time.monotonic()
-        odometry_qos = (node_qos(self.settings['odometry_qos'], 'odometry_qos')
-                        if 'odometry_qos' in self.settings else contract.RECORDER_QOS)
+        try:
+            odometry_qos = contract.qos_profile(str(self.settings.get('odometry_qos', 'lockstep')))
+        except ValueError as exc:
+            raise ConfigError(f'odometry_qos: {exc}') from None
         for name, topic in topics.items():
+            qos = odometry_qos if topic is contract.ODOM and not odometry_qos.reliable else (
+                contract.RECORDER_QOS)
             self.create_subscription(
-                topic.message_class(), name, lambda cdr, name=name: self._on_message(name, cdr),
-                odometry_qos if topic is contract.ODOM else contract.RECORDER_QOS, raw=True,
+                message_class(topic.type_name), name,
+                lambda cdr, name=name: self._on_message(name, cdr), ros_qos(qos), raw=True,
                 event_callbacks=SubscriptionEventCallbacks(
                     message_lost=lambda info, name=name: self._on_lost(name, info)))
         self._diagnostics = Diagnostics(self)
@@ -66,14 +75,20 @@ class RecorderNode(GraphNode):
             self.bag.flush()
 
     def _on_message(self, topic: str, cdr: bytes) -> None:
-        stamp_ns = leading_stamp_ns(cdr)
-        self.bag.write(topic, stamp_ns, cdr)
+        try:
+            stamp = stamp_ns(cdr)
+        except CodecError:
+            self.undecodable += 1
+            return
+        self.bag.write(topic, stamp, cdr)
         self._last_receive = time.monotonic()
-        if stamp_ns >= self._next_flush_ns:
+        if stamp >= self._next_flush_ns:
             self.bag.flush()
-            self._next_flush_ns = stamp_ns + self._flush_ns
-            self._diagnostics.maybe_publish(stamp_ns, {
-                'messages': sum(self.bag.counts.values()), 'lost': sum(self.lost.values())})
+            self._next_flush_ns = stamp + self._flush_ns
+            if self._diagnostics.due(stamp):
+                self._diagnostics.publish(stamp, {'messages': sum(self.bag.counts.values()),
+                                                  'lost': sum(self.lost.values()),
+                                                  'undecodable': self.undecodable})
 
     def _on_lost(self, topic: str, info: QoSMessageLostInfo) -> None:
         self.lost[topic] += info.total_count_change

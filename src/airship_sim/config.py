@@ -27,8 +27,7 @@ Positive = typing.Annotated[Real, Field(gt=0)]
 NonNegative = typing.Annotated[Real, Field(ge=0)]
 
 
-class ConfigError(ValueError):
-    """A vehicle, scenario or parameter file that cannot be used."""
+from airship_runtime.step import ConfigError  # noqa: E402  (one error class for every file)
 
 
 def read_yaml(path: Path) -> Any:

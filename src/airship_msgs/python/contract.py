@@ -1,17 +1,12 @@
-"""The graph's interface contract: namespace, topics, their types and QoS, frame ids, nodes.
+"""The graph's interface contract: namespace, topics, their types and QoS, frame ids.
 
-Every node and the recorder take names and QoS from here. Topic names are relative to the
+Every node and the recorder take names and QoS from here (pure data: no rclpy). Topic names are relative to the
 vehicle namespace (`/airship` by default) unless they start with '/'.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
-from typing import Any
-
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
 
 NAMESPACE = '/airship'
 
@@ -19,20 +14,31 @@ NAMESPACE = '/airship'
 ODOM_FRAME = 'odom'
 BASE_LINK_FRAME = 'base_link'
 
+
+@dataclass(frozen=True)
+class Qos:
+    """A QoS profile as data (the runtime makes the rclpy profile): reliable or best effort,
+    keep-last `depth`, volatile."""
+
+    reliable: bool
+    depth: int
+
+
 #: The lockstep loop: every message of every step is delivered, in order. The depth lets the
 #: recorder fall up to one second (500 steps) behind without losing a message.
-LOCKSTEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                          depth=500, durability=DurabilityPolicy.VOLATILE)
+LOCKSTEP_QOS = Qos(reliable=True, depth=500)
 #: The recorder: reliable, and deep enough to hold two seconds of every topic.
-RECORDER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                          depth=1000, durability=DurabilityPolicy.VOLATILE)
-#: Inputs from a real vehicle: best effort, newest first.
-SENSOR_QOS = qos_profile_sensor_data
-#: The profiles a node's `*_qos` parameter may name.
-QOS_PROFILES = {'lockstep': LOCKSTEP_QOS, 'sensor_data': SENSOR_QOS}
+RECORDER_QOS = Qos(reliable=True, depth=1000)
+#: Inputs from a real vehicle: best effort, the newest five (ROS's sensor-data profile).
+SENSOR_QOS = Qos(reliable=False, depth=5)
+#: Inputs of the loop in real time: reliable, but only the newest sample is kept, so a node that
+#: falls behind takes the newest and never works through a queue of stale ones.
+REALTIME_QOS = Qos(reliable=True, depth=1)
+#: The profiles a `*_qos` option may name.
+QOS_PROFILES = {'lockstep': LOCKSTEP_QOS, 'sensor_data': SENSOR_QOS, 'realtime': REALTIME_QOS}
 
 
-def qos_profile(name: str) -> QoSProfile:
+def qos_profile(name: str) -> Qos:
     """The QoS profile called `name` (ValueError naming the allowed ones otherwise)."""
     if name not in QOS_PROFILES:
         raise ValueError(f'QoS profile {name!r} is not one of {sorted(QOS_PROFILES)}')
@@ -48,11 +54,6 @@ class Topic:
     type_name: str
     description: str
     truth: bool = False
-
-    def message_class(self) -> Any:
-        """The rclpy message class of `type_name`."""
-        package, _, name = self.type_name.split('/')
-        return getattr(importlib.import_module(f'{package}.msg'), name)
 
     def resolved(self, namespace: str = NAMESPACE) -> str:
         """Fully qualified name under `namespace`."""

@@ -1,260 +1,312 @@
-"""Core arrays (NED / FRD, SI) <-> messages of the contract (ENU / FLU, REP 103).
+"""Core arrays (NED / FRD, SI) <-> CDR bytes of the contract's messages (ENU / FLU, REP 103).
 
-Nodes call these and nothing else to cross the boundary. Stamps are exact integer nanoseconds.
+One codec per message type of the contract: `encode(stamp_ns, arrays) -> bytes` for one message,
+`decode(bytes) -> arrays` for one message and `decode_many(list of bytes) -> arrays` for a whole
+recorded topic (every array with a leading axis). The CDR layout comes from the message's
+definition (`airship_msgs.codec.Layout`); the frames from `airship_msgs.frames`. Nodes, the
+recorder, the bag reader, replay and analysis all cross the boundary here and nowhere else.
+Stamps are integer nanoseconds. Pure: no rclpy.
 """
 
 from __future__ import annotations
 
+import math
+from functools import cache
+from typing import Any
+
 import numpy as np
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Transform, Twist, WrenchStamped
-from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME
-from airship_msgs.frames import (ANGLE_RATE_SIGNS, body_flu_to_frd, body_frd_to_flu,
-                                 covariance_flu_to_frd, covariance_frd_to_flu,
-                                 covariance_ned_to_enu, dof_ned_to_enu, euler_ned_from_quaternion,
-                                 position_enu_to_ned, position_ned_to_enu,
-                                 quaternion_from_euler_ned, variance_enu_to_ned, yaw_enu_from_ned)
-from airship_msgs.msg import ActuatorCommand, ControllerState, LumpedUncertainty
+from airship_msgs.codec import CodecError, Layout, decode_tree, encode_tree, message_class, stamp_ns
+from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME, Topic
+from airship_msgs.frames import (body_wrench_frd_to_flu, covariance_frd_to_flu,
+                                 dof_ned_to_enu, euler_ned_from_quaternion, odometry_from_rows,
+                                 odometry_to_fields, position_ned_to_enu,
+                                 quaternion_from_euler_ned, yaw_enu_from_ned)
 
+Arrays = dict[str, Any]
 NANOSECONDS = 1_000_000_000
+#: |q| may differ from 1 by this much in odometry that is accepted.
+QUATERNION_NORM_TOLERANCE = 1e-3
 
 
-def stamp(t_s: float) -> Time:
-    """Sim or telemetry time in seconds -> builtin_interfaces/Time (rounded to 1 ns)."""
-    total = round(t_s * NANOSECONDS)
-    return Time(sec=total // NANOSECONDS, nanosec=total % NANOSECONDS)
+class Rejected(CodecError):
+    """A message that decodes but must not reach a core; `reason` names why (counted)."""
+
+    def __init__(self, reason: str, detail: str) -> None:
+        super().__init__(f'{reason}: {detail}')
+        self.reason = reason
 
 
-def seconds(time: Time) -> float:
-    """builtin_interfaces/Time -> seconds."""
-    return time.sec + time.nanosec / NANOSECONDS
+def _covariance(arrays: Arrays, size: int) -> np.ndarray:
+    """The (size, size) `covariance` of core arrays, else the diagonal of their per-axis `std`,
+    else zeros."""
+    if 'covariance' in arrays:
+        return np.asarray(arrays['covariance'], dtype=float)
+    if 'std' in arrays:
+        return np.diag(np.asarray(arrays['std'], dtype=float) ** 2)
+    return np.zeros((size, size))
 
 
-def stamp_ns(time: Time) -> int:
-    """builtin_interfaces/Time -> integer nanoseconds (exact: how stamps are compared)."""
-    return time.sec * NANOSECONDS + time.nanosec
+def _std(covariance_rows: np.ndarray) -> np.ndarray:
+    """Per-axis std from row-major 6x6 covariances, shape (..., 36) -> (..., 6)."""
+    return np.sqrt(np.maximum(covariance_rows[..., ::7], 0.0))
 
 
-def clock_message(t_s: float) -> Clock:
-    """/clock at sim time t_s."""
-    return Clock(clock=stamp(t_s))
+class MessageCodec:
+    """Arrays <-> CDR of one message type with the frame ids of the contract."""
+
+    type_name: str
+    fields: dict[str, str | tuple[str, str]]
+
+    def prototype(self) -> dict[str, Any]:
+        """The constant part of the message (frame ids, names)."""
+        return {'header': {'frame_id': BASE_LINK_FRAME}}
+
+    def __init__(self) -> None:
+        self.message_class = message_class(self.type_name)
+        self.layout = Layout(self.message_class, self.fields, self.prototype())
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        """Message fields of one message from core arrays."""
+        raise NotImplementedError
+
+    def from_fields(self, fields: Any) -> Arrays:
+        """Core arrays from message fields (one message, or a leading axis of many)."""
+        raise NotImplementedError
+
+    def encode(self, stamp: int, arrays: Arrays) -> bytes:
+        """CDR bytes stamped `stamp` (ns) from core arrays."""
+        return self.layout.encode(stamp, self.to_fields(arrays))
+
+    def decode(self, data: bytes | memoryview) -> Arrays:
+        """Core arrays of one message; CodecError (or Rejected) for bytes that must not pass."""
+        if not self.layout.fits(data):
+            self._explain_misfit(data)
+        return self.from_fields(self.layout.fields(data))
+
+    def _explain_misfit(self, data: bytes | memoryview) -> None:
+        tree = decode_tree(self.message_class, data)            # raises for undecodable bytes
+        expected = self.prototype()
+        frame = tree.get('header', {}).get('frame_id')
+        if frame != expected['header']['frame_id'] or tree.get('child_frame_id', '') != expected.get(
+                'child_frame_id', ''):
+            raise Rejected('wrong_frame', f'frame {frame!r}, child '
+                           f'{tree.get("child_frame_id")!r}; the contract says '
+                           f'{expected["header"]["frame_id"]!r}, {expected.get("child_frame_id")!r}')
+        raise Rejected('wrong_shape', f'{len(data)} bytes: not the shape of the contract\'s '
+                       f'{self.type_name} ({self.layout.size} bytes)')
+
+    def decode_many(self, messages: list[bytes]) -> Arrays:
+        """Core arrays of many messages of the contract's shape, with a leading axis."""
+        records = self.layout.decode_many(messages)
+        return self.from_fields({name: records[name] for name in self.fields})
 
 
-def _full_covariance(covariance: np.ndarray | None, size: int) -> np.ndarray:
-    """A covariance given as per-axis std (size,) or as a matrix (size, size)."""
-    if covariance is None:
-        return np.zeros((size, size))
-    covariance = np.asarray(covariance, dtype=float)
-    return np.diag(covariance**2) if covariance.ndim == 1 else covariance
+class ClockCodec(MessageCodec):
+    """rosgraph_msgs/Clock: the stamp alone."""
+
+    type_name = 'rosgraph_msgs/msg/Clock'
+    fields: dict[str, str | tuple[str, str]] = {}
+
+    def prototype(self) -> dict[str, Any]:
+        return {}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        return {}
+
+    def from_fields(self, fields: Any) -> Arrays:
+        return {}
 
 
-def odometry_message(t_s: float, eta: np.ndarray, nu: np.ndarray,
-                     covariance: np.ndarray | None = None) -> Odometry:
-    """nav_msgs/Odometry from eta (NED) and nu (FRD); `covariance` of [eta, nu] as 12 per-axis
-    std or a 12x12 matrix (the observer's P)."""
-    message = Odometry()
-    message.header.stamp = stamp(t_s)
-    message.header.frame_id = ODOM_FRAME
-    message.child_frame_id = BASE_LINK_FRAME
-    pose = message.pose.pose
-    pose.position.x, pose.position.y, pose.position.z = map(float, position_ned_to_enu(eta[:3]))
-    q = quaternion_from_euler_ned(*eta[3:6])
-    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = map(float, q)
-    twist = message.twist.twist
-    twist.linear.x, twist.linear.y, twist.linear.z = map(float, body_frd_to_flu(nu[:3]))
-    twist.angular.x, twist.angular.y, twist.angular.z = map(float, body_frd_to_flu(nu[3:6]))
-    full = _full_covariance(covariance, 12)
-    message.pose.covariance = covariance_ned_to_enu(full[:6, :6]).ravel()
-    message.twist.covariance = covariance_frd_to_flu(full[6:, 6:]).ravel()
-    return message
+class OdometryCodec(MessageCodec):
+    """nav_msgs/Odometry (pose in odom ENU, twist in base_link FLU) <-> eta (NED, ZYX Euler),
+    nu (body FRD) and the covariance of [eta, nu]: a 12x12 `covariance` (only its two 6x6
+    diagonal blocks travel) or 12 per-axis `std`; decoded as `std`."""
+
+    type_name = 'nav_msgs/msg/Odometry'
+    fields = {'position': 'pose.pose.position', 'orientation': 'pose.pose.orientation',
+              'pose_covariance': 'pose.covariance', 'linear': 'twist.twist.linear',
+              'angular': 'twist.twist.angular', 'twist_covariance': 'twist.covariance'}
+
+    def prototype(self) -> dict[str, Any]:
+        return {'header': {'frame_id': ODOM_FRAME}, 'child_frame_id': BASE_LINK_FRAME}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        fields = odometry_to_fields(np.asarray(arrays['eta'], dtype=float),
+                                    np.asarray(arrays['nu'], dtype=float),
+                                    _covariance(arrays, 12))
+        return dict(zip(self.fields, fields))
+
+    def from_fields(self, fields: Any) -> Arrays:
+        single = np.ndim(fields['position']) == 1
+        eta, nu, std = odometry_from_rows(*(fields[name][None] if single else fields[name] for name in
+                                            ('position', 'orientation', 'linear', 'angular',
+                                             'pose_covariance', 'twist_covariance')))
+        return {'eta': eta[0], 'nu': nu[0], 'std': std[0]} if single else {'eta': eta, 'nu': nu,
+                                                                            'std': std}
+
+    def decode(self, data: bytes | memoryview) -> Arrays:
+        """As MessageCodec.decode, and Rejected for odometry no filter may fuse: NaN or
+        infinite values (`non_finite`), |q| off 1 by more than the tolerance
+        (`non_unit_quaternion`), other frames (`wrong_frame`)."""
+        if not self.layout.fits(data):
+            self._explain_misfit(data)
+        fields = self.layout.fields(data)
+        if not self.layout.finite(data):
+            raise Rejected('non_finite', 'NaN or infinite values')
+        q = fields['orientation']
+        norm = math.sqrt(float(q @ q))
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+            raise Rejected('non_unit_quaternion', f'|q| = {norm:.6f}')
+        return self.from_fields(fields)
 
 
-def odometry_fields(position: np.ndarray, quaternion: np.ndarray, linear: np.ndarray,
-                    angular: np.ndarray, pose_variance: np.ndarray, twist_variance: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(eta NED, nu FRD, per-axis std of [eta, nu]) from the fields of nav_msgs/Odometry (ENU
-    position, xyzw quaternion, FLU linear and angular twist, covariance diagonals); every
-    argument of shape (..., k), so one call converts a whole recorded topic."""
-    eta = np.concatenate([position_enu_to_ned(position), euler_ned_from_quaternion(quaternion)], axis=-1)
-    nu = np.concatenate([body_flu_to_frd(linear), body_flu_to_frd(angular)], axis=-1)
-    variance = np.concatenate([variance_enu_to_ned(pose_variance), twist_variance], axis=-1)
-    return eta, nu, np.sqrt(np.maximum(variance, 0.0))
+class LumpedUncertaintyCodec(MessageCodec):
+    """airship_msgs/LumpedUncertainty (base_link FLU) <-> `lumped_uncertainty` d (N, N m, body
+    FRD) and its 6x6 `covariance` (FRD) or 6 per-axis `std`; decoded as `std`."""
+
+    type_name = 'airship_msgs/msg/LumpedUncertainty'
+    fields = {'wrench': 'wrench', 'covariance': 'covariance'}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        d = arrays['lumped_uncertainty']
+        covariance = covariance_frd_to_flu(_covariance(arrays, 6))
+        return {'wrench': body_wrench_frd_to_flu(d), 'covariance': covariance.ravel()}
+
+    def from_fields(self, fields: Any) -> Arrays:
+        wrench = fields['wrench']           # FLU <-> FRD flips signs only: same variances
+        return {'lumped_uncertainty': body_wrench_frd_to_flu(wrench),
+                'std': _std(fields['covariance'])}
 
 
-def odometry_arrays(message: Odometry) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """(t_s, eta NED, nu FRD, per-axis std of [eta, nu]) from nav_msgs/Odometry."""
-    pose, twist = message.pose.pose, message.twist.twist
-    q = pose.orientation
-    eta, nu, std = odometry_fields(
-        np.array([pose.position.x, pose.position.y, pose.position.z]), np.array([q.x, q.y, q.z, q.w]),
-        np.array([twist.linear.x, twist.linear.y, twist.linear.z]),
-        np.array([twist.angular.x, twist.angular.y, twist.angular.z]),
-        np.asarray(message.pose.covariance)[::7], np.asarray(message.twist.covariance)[::7])
-    return seconds(message.header.stamp), eta, nu, std
+class WrenchCodec(MessageCodec):
+    """geometry_msgs/WrenchStamped (base_link) <-> `wrench` tau (N, N m, body FRD)."""
+
+    type_name = 'geometry_msgs/msg/WrenchStamped'
+    fields = {'wrench': 'wrench'}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        return {'wrench': body_wrench_frd_to_flu(arrays['wrench'])}
+
+    def from_fields(self, fields: Any) -> Arrays:
+        return {'wrench': body_wrench_frd_to_flu(fields['wrench'])}
 
 
-def quaternion_norm_error(message: Odometry) -> float:
-    """| |q| - 1 | of an odometry orientation (0 for a valid quaternion)."""
-    q = message.pose.pose.orientation
-    return abs(float(np.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)) - 1.0)
+class ActuatorCodec(MessageCodec):
+    """airship_msgs/ActuatorCommand <-> `u` = [T, mu, deL, deR, dr, Tt] (N, rad, N): the
+    vehicle's own signs, no frame change."""
+
+    type_name = 'airship_msgs/msg/ActuatorCommand'
+    fields = {'u': ('thrust', 'tail_thrust')}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        return {'u': arrays['u']}
+
+    def from_fields(self, fields: Any) -> Arrays:
+        return {'u': np.array(fields['u'], dtype=float)}
 
 
-def actuator_message(t_s: float, u: np.ndarray) -> ActuatorCommand:
-    """airship_msgs/ActuatorCommand from u = [T, mu, deL, deR, dr, Tt] (N, rad, N)."""
-    thrust, tilt, left, right, rudder, tail = map(float, u)
-    message = ActuatorCommand(thrust=thrust, tilt=tilt, elevator_left=left, elevator_right=right,
-                              rudder=rudder, tail_thrust=tail)
-    message.header.stamp = stamp(t_s)
-    message.header.frame_id = BASE_LINK_FRAME
-    return message
+class ControllerStateCodec(MessageCodec):
+    """airship_msgs/ControllerState of one controller `kind` <-> the core's per-DOF vectors
+    (NED/FRD convention): `sliding_surface`, `tracking_error`, `eta_d`, `saturated` (bool)."""
+
+    type_name = 'airship_msgs/msg/ControllerState'
+    fields = {'sliding_surface': 'sliding_surface', 'tracking_error': 'tracking_error',
+              'desired_pose': 'desired_pose', 'saturated': 'saturated'}
+
+    def __init__(self, kind: str) -> None:
+        self.kind = kind
+        super().__init__()
+
+    def prototype(self) -> dict[str, Any]:
+        return {'header': {'frame_id': ODOM_FRAME}, 'controller': self.kind}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        eta_d = arrays['eta_d']
+        return {'sliding_surface': dof_ned_to_enu(arrays['sliding_surface']),
+                'tracking_error': dof_ned_to_enu(arrays['tracking_error']),
+                'desired_pose': np.concatenate([position_ned_to_enu(eta_d[:3]),
+                                                [eta_d[3], -eta_d[4], yaw_enu_from_ned(eta_d[5])]]),
+                'saturated': arrays['saturated']}
+
+    def from_fields(self, fields: Any) -> Arrays:
+        pose = np.asarray(fields['desired_pose'], dtype=float)
+        eta_d = np.concatenate([position_ned_to_enu(pose[..., :3]), pose[..., 3:4], -pose[..., 4:5],
+                                yaw_enu_from_ned(pose[..., 5:6])], axis=-1)   # its own inverse
+        return {'sliding_surface': dof_ned_to_enu(fields['sliding_surface']),
+                'tracking_error': dof_ned_to_enu(fields['tracking_error']), 'eta_d': eta_d,
+                'saturated': np.array(fields['saturated'], dtype=bool)}
 
 
-def actuator_array(message: ActuatorCommand) -> tuple[float, np.ndarray]:
-    """(t_s, u) from airship_msgs/ActuatorCommand."""
-    return seconds(message.header.stamp), np.array([
-        message.thrust, message.tilt, message.elevator_left, message.elevator_right,
-        message.rudder, message.tail_thrust])
-
-
-def lumped_uncertainty_message(t_s: float, lumped_uncertainty: np.ndarray,
-                               covariance: np.ndarray | None = None) -> LumpedUncertainty:
-    """airship_msgs/LumpedUncertainty (base_link FLU) from d (N, N m, body FRD) and its 6x6
-    covariance (FRD)."""
-    message = LumpedUncertainty()
-    message.header.stamp = stamp(t_s)
-    message.header.frame_id = BASE_LINK_FRAME
-    force = body_frd_to_flu(lumped_uncertainty[:3])
-    torque = body_frd_to_flu(lumped_uncertainty[3:])
-    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = map(float, force)
-    message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = map(float, torque)
-    message.covariance = covariance_frd_to_flu(_full_covariance(covariance, 6)).ravel()
-    return message
-
-
-def body_wrench_fields(force: np.ndarray, torque: np.ndarray) -> np.ndarray:
-    """A body wrench [F, M] FRD (N, N m) from its FLU force and torque; shapes (..., 3)."""
-    return np.concatenate([body_flu_to_frd(force), body_flu_to_frd(torque)], axis=-1)
-
-
-def lumped_uncertainty_arrays(message: LumpedUncertainty) -> tuple[float, np.ndarray, np.ndarray]:
-    """(t_s, d FRD, 6x6 covariance FRD) from airship_msgs/LumpedUncertainty."""
-    w = message.wrench
-    d = body_wrench_fields(np.array([w.force.x, w.force.y, w.force.z]),
-                           np.array([w.torque.x, w.torque.y, w.torque.z]))
-    covariance = covariance_flu_to_frd(np.reshape(message.covariance, (6, 6)))
-    return seconds(message.header.stamp), d, covariance
-
-
-def wrench_message(t_s: float, wrench: np.ndarray) -> WrenchStamped:
-    """geometry_msgs/WrenchStamped (base_link) from tau (N, N m, body FRD)."""
-    message = WrenchStamped()
-    message.header.stamp = stamp(t_s)
-    message.header.frame_id = BASE_LINK_FRAME
-    force, torque = body_frd_to_flu(wrench[:3]), body_frd_to_flu(wrench[3:])
-    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = map(float, force)
-    message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = map(float, torque)
-    return message
-
-
-def wrench_array(message: WrenchStamped) -> tuple[float, np.ndarray]:
-    """(t_s, tau FRD) from geometry_msgs/WrenchStamped."""
-    w = message.wrench
-    return seconds(message.header.stamp), body_wrench_fields(
-        np.array([w.force.x, w.force.y, w.force.z]), np.array([w.torque.x, w.torque.y, w.torque.z]))
-
-
-def controller_state_message(t_s: float, kind: str, sliding_surface: np.ndarray,
-                             tracking_error: np.ndarray, eta_d: np.ndarray,
-                             saturated: np.ndarray) -> ControllerState:
-    """airship_msgs/ControllerState from the core's per-DOF vectors (NED/FRD convention)."""
-    message = ControllerState(controller=kind)
-    message.header.stamp = stamp(t_s)
-    message.header.frame_id = ODOM_FRAME
-    message.sliding_surface = dof_ned_to_enu(sliding_surface)
-    message.tracking_error = dof_ned_to_enu(tracking_error)
-    message.desired_pose = np.concatenate([position_ned_to_enu(eta_d[:3]),
-                                           [eta_d[3], -eta_d[4], yaw_enu_from_ned(eta_d[5])]])
-    message.saturated = [bool(flag) for flag in saturated]
-    return message
-
-
-def controller_state_fields(sliding_surface: np.ndarray, tracking_error: np.ndarray,
-                            desired_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(s, e, eta_d) in the NED/FRD convention from the fields of airship_msgs/ControllerState;
-    shapes (..., 6)."""
-    pose = np.asarray(desired_pose, dtype=float)
-    eta_d = np.concatenate([position_enu_to_ned(pose[..., :3]), pose[..., 3:4], -pose[..., 4:5],
-                            yaw_enu_from_ned(pose[..., 5:6])], axis=-1)   # the yaw map is its own inverse
-    return dof_ned_to_enu(sliding_surface), dof_ned_to_enu(tracking_error), eta_d
-
-
-def controller_state_arrays(message: ControllerState
-                            ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t_s, sliding surface, tracking error, desired pose eta_d, saturation flags as 0/1), back
-    in the NED/FRD convention."""
-    surface, error, eta_d = controller_state_fields(np.array(message.sliding_surface),
-                                                    np.array(message.tracking_error),
-                                                    np.array(message.desired_pose))
-    return (seconds(message.header.stamp), surface, error, eta_d,
-            np.asarray(message.saturated, dtype=float))
-
-
-def reference_message(t_s: float, eta: np.ndarray, eta_dot: np.ndarray,
-                      eta_ddot: np.ndarray) -> MultiDOFJointTrajectory:
+class ReferenceCodec(MessageCodec):
     """trajectory_msgs/MultiDOFJointTrajectory with one point (pose, velocity, acceleration in
-    odom ENU; angular rates about the ENU axes) from eta_d and its derivatives (NED)."""
-    message = MultiDOFJointTrajectory()
-    message.header.stamp = stamp(t_s)
-    message.header.frame_id = ODOM_FRAME
-    message.joint_names = [BASE_LINK_FRAME]
-    point = MultiDOFJointTrajectoryPoint()
-    transform = Transform()
-    transform.translation.x, transform.translation.y, transform.translation.z = map(
-        float, position_ned_to_enu(eta[:3]))
-    q = quaternion_from_euler_ned(*eta[3:6])
-    transform.rotation.x, transform.rotation.y, transform.rotation.z, transform.rotation.w = map(float, q)
-    point.transforms = [transform]
-    point.velocities = [_earth_twist(eta_dot)]
-    point.accelerations = [_earth_twist(eta_ddot)]
-    message.points = [point]
-    return message
+    odom ENU; angular rates about the ENU axes) <-> `eta`, `eta_dot`, `eta_ddot` (NED)."""
+
+    type_name = 'trajectory_msgs/msg/MultiDOFJointTrajectory'
+    fields = {'translation': 'points.0.transforms.0.translation',
+              'rotation': 'points.0.transforms.0.rotation',
+              'velocity': 'points.0.velocities.0', 'acceleration': 'points.0.accelerations.0'}
+
+    def prototype(self) -> dict[str, Any]:
+        point = {'transforms': [{}], 'velocities': [{}], 'accelerations': [{}]}
+        return {'header': {'frame_id': ODOM_FRAME}, 'joint_names': [BASE_LINK_FRAME],
+                'points': [point]}
+
+    def to_fields(self, arrays: Arrays) -> Arrays:
+        eta = arrays['eta']
+        return {'translation': position_ned_to_enu(eta[:3]),
+                'rotation': quaternion_from_euler_ned(eta[3], eta[4], eta[5]),
+                'velocity': dof_ned_to_enu(arrays['eta_dot']),
+                'acceleration': dof_ned_to_enu(arrays['eta_ddot'])}
+
+    def from_fields(self, fields: Any) -> Arrays:
+        eta = np.concatenate([position_ned_to_enu(fields['translation']),
+                              euler_ned_from_quaternion(fields['rotation'])], axis=-1)
+        # earth-frame rates of [position, roll, pitch, yaw] change like a per-DOF vector
+        return {'eta': eta, 'eta_dot': dof_ned_to_enu(fields['velocity']),
+                'eta_ddot': dof_ned_to_enu(fields['acceleration'])}
 
 
-def _earth_twist(rates: np.ndarray) -> Twist:
-    """Earth-frame rates of [position, roll, pitch, yaw] (NED) as an ENU twist."""
-    twist = Twist()
-    twist.linear.x, twist.linear.y, twist.linear.z = map(float, position_ned_to_enu(rates[:3]))
-    twist.angular.x, twist.angular.y, twist.angular.z = map(float, ANGLE_RATE_SIGNS * rates[3:6])
-    return twist
+#: Message type -> codec class (ControllerState takes the controller kind).
+CODECS: dict[str, type[MessageCodec]] = {codec.type_name: codec for codec in (
+    ClockCodec, OdometryCodec, LumpedUncertaintyCodec, WrenchCodec, ActuatorCodec,
+    ControllerStateCodec, ReferenceCodec)}
 
 
-def earth_rates_fields(linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
-    """Earth-frame rates of [position, roll, pitch, yaw] (NED) from an ENU twist's linear and
-    angular parts; shapes (..., 3)."""
-    return np.concatenate([position_enu_to_ned(linear), ANGLE_RATE_SIGNS * np.asarray(angular)], axis=-1)
+@cache
+def codec(type_name: str, kind: str = 'usmc') -> MessageCodec:
+    """The codec of a contract message type (`kind`: the controller, for ControllerState)."""
+    cls = CODECS[type_name]
+    return cls(kind) if cls is ControllerStateCodec else cls()
 
 
-def reference_pose_fields(translation: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """eta_d (NED) from the reference point's ENU translation and xyzw rotation; (..., 3/4)."""
-    return np.concatenate([position_enu_to_ned(translation), euler_ned_from_quaternion(rotation)],
-                          axis=-1)
+def topic_codec(topic: Topic, kind: str = 'usmc') -> MessageCodec:
+    """The codec of a contract topic."""
+    return codec(topic.type_name, kind)
 
 
-def _vector(v: object) -> np.ndarray:
-    return np.array([v.x, v.y, v.z])
+DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 
 
-def reference_arrays(message: MultiDOFJointTrajectory) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """(t_s, eta_d, eta_dot_d, eta_ddot_d) in NED from the reference message."""
-    point = message.points[0]
-    transform = point.transforms[0]
-    r = transform.rotation
-    eta = reference_pose_fields(_vector(transform.translation), np.array([r.x, r.y, r.z, r.w]))
-    velocity, acceleration = point.velocities[0], point.accelerations[0]
-    return (seconds(message.header.stamp), eta,
-            earth_rates_fields(_vector(velocity.linear), _vector(velocity.angular)),
-            earth_rates_fields(_vector(acceleration.linear), _vector(acceleration.angular)))
+def encode_diagnostics(stamp: int, name: str, values: dict[str, object], level: int = 0,
+                       message: str = 'ok') -> bytes:
+    """diagnostic_msgs/DiagnosticArray with one status of node `name` (level 0 OK, 1 WARN,
+    2 ERROR), its values as strings, stamped `stamp` (ns)."""
+    sec, nanosec = divmod(stamp, NANOSECONDS)
+    status = {'level': level, 'name': name, 'message': message, 'hardware_id': 'airship-sil',
+              'values': [{'key': key, 'value': str(value)} for key, value in values.items()]}
+    return encode_tree(message_class(DIAGNOSTICS_TYPE),
+                       {'header': {'stamp': {'sec': sec, 'nanosec': nanosec}}, 'status': [status]})
+
+
+def decode_diagnostics(data: bytes | memoryview) -> dict[str, dict[str, str]]:
+    """Node name -> {key: value} of every status in one /diagnostics message, plus `level` and
+    `message`."""
+    tree = decode_tree(message_class(DIAGNOSTICS_TYPE), data)
+    return {status['name']: {'level': str(status['level']), 'message': status['message'],
+                             **{item['key']: item['value'] for item in status['values']}}
+            for status in tree['status']}
+
+
+__all__ = ['Arrays', 'CodecError', 'Rejected', 'codec', 'topic_codec', 'stamp_ns',
+           'encode_diagnostics', 'decode_diagnostics', 'NANOSECONDS']

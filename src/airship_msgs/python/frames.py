@@ -3,122 +3,210 @@
 This module is the one place where frames change. The cores use eta = [x, y, z, phi, theta,
 psi] (NED position m, ZYX Euler angles rad, body FRD -> NED) and body vectors in FRD; topics use
 ENU positions in `odom`, quaternions of base_link (FLU) in `odom`, and body vectors in FLU.
-Pure numpy: no ROS import.
+
+Every change of axes here is a signed permutation (NED <-> ENU swaps north and east and flips
+down; FRD <-> FLU flips y and z), so vectors and covariances change by indexing and signs, both
+ways alike. The quaternion maps are jitted kernels over rows (shape (n, k)), so that one
+message (n = 1, in a node) and a whole recorded topic (in the bag reader) take the same code.
+Pure numpy and numba: no ROS import.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
+from numba import njit
 
-#: NED <-> ENU axes (its own inverse): (north, east, down) -> (east, north, up).
-NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-#: FRD <-> FLU axes (its own inverse): (forward, right, down) -> (forward, left, up).
-FRD_FLU = np.diag([1.0, -1.0, -1.0])
-_FRD_FLU_SIGNS = np.array([1.0, -1.0, -1.0])
+#: NED -> ENU (its own inverse): ENU axis i is NED axis PERMUTATION[i] times SIGN[i].
+NED_ENU_AXES = np.array([1, 0, 2])
+NED_ENU_SIGNS = np.array([1.0, 1.0, -1.0])
+#: FRD -> FLU (its own inverse).
+FRD_FLU_SIGNS = np.array([1.0, -1.0, -1.0])
 #: Per-DOF sign of a difference or rate of [roll, pitch, yaw] going from NED/FRD to ENU/FLU.
 ANGLE_RATE_SIGNS = np.array([1.0, -1.0, -1.0])
+
+#: [position, small rotation] NED/FRD -> ENU/FLU, and a body [linear, angular] FRD -> FLU.
+POSE_AXES = np.array([1, 0, 2, 3, 4, 5])
+POSE_SIGNS = np.concatenate([NED_ENU_SIGNS, FRD_FLU_SIGNS])
+BODY_AXES = np.arange(6)
+BODY_SIGNS = np.concatenate([FRD_FLU_SIGNS, FRD_FLU_SIGNS])
+#: A per-DOF difference or rate [x, y, z, roll, pitch, yaw] (tracking error, sliding surface).
+DOF_AXES = POSE_AXES
+DOF_SIGNS = np.concatenate([NED_ENU_SIGNS, ANGLE_RATE_SIGNS])
+
+
+def signed_permutation(values: np.ndarray, axes: np.ndarray, signs: np.ndarray) -> np.ndarray:
+    """values[..., axes] * signs: a change of axes of vectors along the last axis."""
+    return np.asarray(values, dtype=float)[..., axes] * signs
 
 
 def position_ned_to_enu(position_ned: np.ndarray) -> np.ndarray:
     """(north, east, down) m -> (east, north, up) m; shape (..., 3)."""
-    return np.asarray(position_ned, dtype=float) @ NED_ENU.T
+    return signed_permutation(position_ned, NED_ENU_AXES, NED_ENU_SIGNS)
 
 
 position_enu_to_ned = position_ned_to_enu  # the same permutation both ways
 
 
-def variance_ned_to_enu(variance: np.ndarray) -> np.ndarray:
-    """Per-axis variances of [position, small rotation] NED/FRD -> ENU/FLU (the diagonal of
-    covariance_ned_to_enu: the axes are only permuted and flipped); shape (..., 6)."""
-    return np.asarray(variance, dtype=float)[..., [1, 0, 2, 3, 4, 5]]
-
-
-variance_enu_to_ned = variance_ned_to_enu
-
-
 def body_frd_to_flu(vector_frd: np.ndarray) -> np.ndarray:
     """A body 3-vector (velocity, rate, force, torque) FRD -> FLU; shape (..., 3)."""
-    return np.asarray(vector_frd, dtype=float) * _FRD_FLU_SIGNS
+    return np.asarray(vector_frd, dtype=float) * FRD_FLU_SIGNS
 
 
 body_flu_to_frd = body_frd_to_flu
 
 
+def body_wrench_frd_to_flu(wrench: np.ndarray) -> np.ndarray:
+    """A body [force, torque] or [linear, angular] 6-vector FRD <-> FLU; shape (..., 6)."""
+    return np.asarray(wrench, dtype=float) * BODY_SIGNS
+
+
+def dof_ned_to_enu(vector: np.ndarray) -> np.ndarray:
+    """A per-DOF difference or rate [x, y, z, roll, pitch, yaw] NED/FRD <-> ENU/FLU: position
+    part permuted, pitch and yaw negated; shape (..., 6)."""
+    return signed_permutation(vector, DOF_AXES, DOF_SIGNS)
+
+
+def _covariance_change(covariance: np.ndarray, axes: np.ndarray, signs: np.ndarray) -> np.ndarray:
+    covariance = np.asarray(covariance, dtype=float)
+    return covariance[..., axes[:, None], axes[None, :]] * np.outer(signs, signs)
+
+
+def covariance_ned_to_enu(covariance: np.ndarray) -> np.ndarray:
+    """6x6 covariance of [position, small rotation] NED/FRD <-> ENU/FLU (position about the
+    earth axes, rotation about the body axes)."""
+    return _covariance_change(covariance, POSE_AXES, POSE_SIGNS)
+
+
+def covariance_frd_to_flu(covariance: np.ndarray) -> np.ndarray:
+    """6x6 covariance of a body [linear, angular] vector (twist, wrench) FRD <-> FLU."""
+    return _covariance_change(covariance, BODY_AXES, BODY_SIGNS)
+
+
+covariance_enu_to_ned = covariance_ned_to_enu
+covariance_flu_to_frd = covariance_frd_to_flu
+
+
+def variance_ned_to_enu(variance: np.ndarray) -> np.ndarray:
+    """Per-axis variances (or std) of [position, small rotation] NED/FRD <-> ENU/FLU; (..., 6)."""
+    return np.asarray(variance, dtype=float)[..., POSE_AXES]
+
+
+variance_enu_to_ned = variance_ned_to_enu
+
 _SQRT_HALF = math.sqrt(0.5)
 
 
-def _multiply(a: tuple[Any, Any, Any, Any], b: tuple[Any, Any, Any, Any]) -> tuple[Any, Any, Any, Any]:
-    """Hamilton product of (x, y, z, w) quaternions (components scalars or arrays)."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
+@njit(cache=True)
+def _multiply(ax: float, ay: float, az: float, aw: float, bx: float, by: float, bz: float,
+              bw: float) -> tuple[float, float, float, float]:
+    """Hamilton product of (x, y, z, w) quaternions."""
     return (aw * bx + ax * bw + ay * bz - az * by,
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
             aw * bw - ax * bx - ay * by - az * bz)
 
 
-#: NED_ENU as a quaternion (half turn about (1, 1, 0)/sqrt 2) and FRD_FLU (half turn about x).
-_Q_NED_ENU = (_SQRT_HALF, _SQRT_HALF, 0.0, 0.0)
-_Q_FRD_FLU = (1.0, 0.0, 0.0, 0.0)
+@njit(cache=True)
+def quaternions_from_euler_ned(euler: np.ndarray) -> np.ndarray:
+    """Orientations of base_link (FLU) in ENU as (x, y, z, w), w >= 0, from ZYX Euler angles
+    [phi, theta, psi] (rad) of FRD in NED, per row: q_enu_flu = q(NED->ENU) q_ned_frd q(FRD->FLU)
+    with q(NED->ENU) a half turn about (1, 1, 0)/sqrt 2 and q(FRD->FLU) one about x.
+    Shape (n, 3) -> (n, 4)."""
+    out = np.empty((euler.shape[0], 4))
+    for i in range(euler.shape[0]):
+        cr, sr = math.cos(0.5 * euler[i, 0]), math.sin(0.5 * euler[i, 0])
+        cp, sp = math.cos(0.5 * euler[i, 1]), math.sin(0.5 * euler[i, 1])
+        cy, sy = math.cos(0.5 * euler[i, 2]), math.sin(0.5 * euler[i, 2])
+        x, y, z, w = _multiply(_SQRT_HALF, _SQRT_HALF, 0.0, 0.0,
+                               sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                               cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+        x, y, z, w = _multiply(x, y, z, w, 1.0, 0.0, 0.0, 0.0)
+        sign = -1.0 if w < 0.0 else 1.0
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = sign * x, sign * y, sign * z, sign * w
+    return out
+
+
+@njit(cache=True)
+def euler_ned_from_quaternions(quaternions: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles [phi, theta, psi] (rad) of FRD in NED from base_link-in-ENU (x, y, z, w)
+    quaternions (normalised here), per row: the inverse of quaternions_from_euler_ned.
+    Shape (n, 4) -> (n, 3)."""
+    out = np.empty((quaternions.shape[0], 3))
+    for i in range(quaternions.shape[0]):
+        qx, qy, qz, qw = quaternions[i, 0], quaternions[i, 1], quaternions[i, 2], quaternions[i, 3]
+        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        x, y, z, w = _multiply(-_SQRT_HALF, -_SQRT_HALF, 0.0, 0.0,
+                               qx / norm, qy / norm, qz / norm, qw / norm)
+        x, y, z, w = _multiply(x, y, z, w, -1.0, 0.0, 0.0, 0.0)
+        out[i, 0] = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+        out[i, 1] = math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x))))
+        out[i, 2] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return out
 
 
 def quaternion_from_euler_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Orientation of base_link (FLU) in ENU, as (x, y, z, w) with w >= 0, from ZYX Euler angles
-    (rad) of FRD in NED: q_enu_flu = q(NED_ENU) q_ned_frd(psi, theta, phi) q(FRD_FLU)."""
-    cr, sr = math.cos(0.5 * phi), math.sin(0.5 * phi)
-    cp, sp = math.cos(0.5 * theta), math.sin(0.5 * theta)
-    cy, sy = math.cos(0.5 * psi), math.sin(0.5 * psi)
-    q_ned_frd = (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                 cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-    q = np.array(_multiply(_multiply(_Q_NED_ENU, q_ned_frd), _Q_FRD_FLU))
-    return -q if q[3] < 0.0 else q
+    """One orientation of base_link in ENU (x, y, z, w) from Euler angles of FRD in NED, rad."""
+    return quaternions_from_euler_ned(np.array([[phi, theta, psi]]))[0]
 
 
 def euler_ned_from_quaternion(quaternion_xyzw: np.ndarray) -> np.ndarray:
-    """ZYX Euler angles [phi, theta, psi] (rad) of FRD in NED from base_link-in-ENU (x, y, z, w)
-    quaternions (normalised here); shape (..., 4) -> (..., 3)."""
+    """Euler angles (rad) from base_link-in-ENU quaternions; shape (..., 4) -> (..., 3)."""
     q = np.asarray(quaternion_xyzw, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    inverse_p = (-_Q_NED_ENU[0], -_Q_NED_ENU[1], 0.0, 0.0)     # conjugates (w = 0)
-    inverse_f = (-1.0, 0.0, 0.0, 0.0)
-    x, y, z, w = _multiply(_multiply(inverse_p, (q[..., 0], q[..., 1], q[..., 2], q[..., 3])),
-                           inverse_f)                            # elementwise on arrays
-    phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    theta = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
-    psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return np.stack([phi, theta, psi], axis=-1)
+    return euler_ned_from_quaternions(q.reshape(-1, 4)).reshape(q.shape[:-1] + (3,))
 
 
-def yaw_enu_from_ned(psi: float) -> float:
-    """Heading clockwise from north (NED yaw) -> yaw counter-clockwise from east (ENU), rad."""
+def yaw_enu_from_ned(psi: np.ndarray | float) -> np.ndarray:
+    """Heading clockwise from north (NED yaw) <-> yaw counter-clockwise from east (ENU), rad,
+    wrapped to (-pi, pi] (the map is its own inverse)."""
     return np.arctan2(np.cos(psi), np.sin(psi))
 
 
-def dof_ned_to_enu(vector: np.ndarray) -> np.ndarray:
-    """A per-DOF difference or rate [x, y, z, roll, pitch, yaw] (tracking error, sliding
-    surface) NED/FRD -> ENU/FLU: position part permuted, pitch and yaw negated."""
-    vector = np.asarray(vector, dtype=float)
-    return np.concatenate([position_ned_to_enu(vector[..., :3]), ANGLE_RATE_SIGNS * vector[..., 3:]],
-                          axis=-1)
+@njit(cache=True)
+def odometry_from_rows(position: np.ndarray, orientation: np.ndarray, linear: np.ndarray,
+                       angular: np.ndarray, pose_covariance: np.ndarray,
+                       twist_covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(eta NED, nu FRD, per-axis std of [eta, nu]) from nav_msgs/Odometry fields per row: ENU
+    position (n, 3), xyzw quaternion (n, 4), FLU twist (n, 3) x 2, row-major 6x6 covariances
+    (n, 36) x 2."""
+    n = position.shape[0]
+    eta, nu, std = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 12))
+    eta[:, 3:] = euler_ned_from_quaternions(orientation)
+    for i in range(n):
+        for j in range(3):
+            eta[i, j] = NED_ENU_SIGNS[j] * position[i, NED_ENU_AXES[j]]
+            nu[i, j] = FRD_FLU_SIGNS[j] * linear[i, j]
+            nu[i, 3 + j] = FRD_FLU_SIGNS[j] * angular[i, j]
+        for j in range(6):
+            std[i, j] = math.sqrt(max(pose_covariance[i, 7 * POSE_AXES[j]], 0.0))
+            std[i, 6 + j] = math.sqrt(max(twist_covariance[i, 7 * j], 0.0))
+    return eta, nu, std
 
 
-_POSE_AXES = np.block([[NED_ENU, np.zeros((3, 3))], [np.zeros((3, 3)), FRD_FLU]])
-_BODY_AXES = np.block([[FRD_FLU, np.zeros((3, 3))], [np.zeros((3, 3)), FRD_FLU]])
+@njit(cache=True)
+def _covariance_row(covariance: np.ndarray, offset: int, axes: np.ndarray, signs: np.ndarray,
+                    out: np.ndarray) -> None:
+    """out (36, row-major) = the 6x6 block of `covariance` at (offset, offset), axes changed."""
+    for a in range(6):
+        for b in range(6):
+            out[6 * a + b] = signs[a] * signs[b] * covariance[offset + axes[a], offset + axes[b]]
 
 
-def covariance_ned_to_enu(covariance: np.ndarray) -> np.ndarray:
-    """6x6 covariance of [position, small rotation] NED/FRD -> ENU/FLU (position about the earth
-    axes, rotation about the body axes: the permutation and sign flips of the axes)."""
-    return _POSE_AXES @ np.asarray(covariance, dtype=float) @ _POSE_AXES.T
-
-
-def covariance_frd_to_flu(covariance: np.ndarray) -> np.ndarray:
-    """6x6 covariance of a body [linear, angular] vector (twist, wrench) FRD -> FLU."""
-    return _BODY_AXES @ np.asarray(covariance, dtype=float) @ _BODY_AXES.T
-
-
-covariance_enu_to_ned = covariance_ned_to_enu
-covariance_flu_to_frd = covariance_frd_to_flu
+@njit(cache=True)
+def odometry_to_fields(eta: np.ndarray, nu: np.ndarray, covariance: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                  np.ndarray]:
+    """nav_msgs/Odometry fields (ENU position, xyzw quaternion, pose covariance (36), FLU linear
+    and angular twist, twist covariance (36)) of one state: eta (6, NED), nu (6, FRD) and the
+    12x12 covariance of [eta, nu] (its two diagonal 6x6 blocks travel)."""
+    position, linear, angular = np.empty(3), np.empty(3), np.empty(3)
+    for j in range(3):
+        position[j] = NED_ENU_SIGNS[j] * eta[NED_ENU_AXES[j]]
+        linear[j] = FRD_FLU_SIGNS[j] * nu[j]
+        angular[j] = FRD_FLU_SIGNS[j] * nu[3 + j]
+    pose_covariance, twist_covariance = np.empty(36), np.empty(36)
+    _covariance_row(covariance, 0, POSE_AXES, POSE_SIGNS, pose_covariance)
+    _covariance_row(covariance, 6, BODY_AXES, BODY_SIGNS, twist_covariance)
+    orientation = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
+    return position, orientation, pose_covariance, linear, angular, twist_covariance

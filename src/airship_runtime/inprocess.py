@@ -1,0 +1,47 @@
+"""The graph in one process without ROS: the same steps and join rules, no bytes.
+
+Each output goes straight to the joiners of the nodes that read its topic (the topology says
+which), in first-in first-out order, so a run is deterministic and gives the numbers of the
+graph. `on_output(topic, stamp, arrays)` sees every output, as the recorder would.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+
+from airship_runtime.join import Arrays, Joiner
+from airship_runtime.step import Step
+from airship_runtime.topology import Topology
+
+Output = Callable[[str, int, Arrays], None]
+
+
+def run_in_process(topology: Topology, steps: dict[str, Step], on_output: Output | None = None
+                   ) -> int:
+    """Run the lockstep graph until its source finishes; the number of source steps."""
+    source = topology.source
+    if source is None:
+        raise ValueError('an in-process graph needs a source (the simulator or a replay)')
+    joiners = {spec.name: Joiner(spec, next_stamp=getattr(steps[spec.name], 'next_stamp',
+                                                          lambda _: 0))
+               for spec in topology.nodes}
+    readers = {topic.name: [spec.name for spec in topology.nodes
+                            if any(item.topic == topic for item in spec.inputs)]
+               for spec in topology.nodes for topic in spec.outputs}
+    specs = {spec.name: spec for spec in topology.nodes}
+    queue = deque([(source.name, *joiners[source.name].begin())])
+    source_steps = 0
+    while queue:
+        name, stamp, inputs = queue.popleft()
+        outputs = steps[name].step(stamp, inputs)
+        if outputs is None:
+            return source_steps
+        source_steps += name == source.name
+        for topic in specs[name].outputs:
+            arrays = outputs[topic.name]
+            if on_output is not None:
+                on_output(topic.name, stamp, arrays)
+            for reader in readers[topic.name]:
+                queue.extend((reader, *ready) for ready in joiners[reader].offer(topic.name, stamp, arrays))
+    raise RuntimeError('the in-process graph stalled: a join waits for an input no node makes')

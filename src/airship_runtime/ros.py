@@ -1,0 +1,353 @@
+"""The rclpy runtime: one class wires a node's spec and step function to ROS.
+
+Raw CDR in and out (`Publisher.publish(bytes)`, raw subscriptions), the contract's codecs in
+between, the join rule of `airship_runtime.join`, the start barrier from the topology's counts,
+diagnostics, and the clock of a source (lockstep, or a wall-clock timer in real time). Every
+mode runs through it: one node per process, the loop composed on one executor, replay and
+telemetry; the in-process scheduler runs the same steps without it.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import rclpy
+from rclpy.duration import Duration
+from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
+
+from airship_msgs import contract, convert
+from airship_msgs.codec import CodecError, message_class, stamp_ns
+from airship_msgs.contract import Qos
+from airship_runtime.join import Joiner
+from airship_runtime.step import ConfigError, Step
+from airship_runtime.topology import SOURCES, Topology, topology
+
+#: Parameters that rclpy declares on every node; they are not the step's.
+ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+#: Parameters of the node's place in the graph, the same for every node of one graph.
+GRAPH_PARAMETERS = ('source', 'record', 'realtime', 'odometry_qos', 'watchdog_timeout_s')
+#: How often a node reports on /diagnostics, in stamp time (ns).
+DIAGNOSTICS_PERIOD_NS = 1_000_000_000
+#: The watchdog's safe output is sent this often (s).
+SAFE_PERIOD_S = 0.05
+
+
+def ros_qos(qos: Qos) -> QoSProfile:
+    """The rclpy profile of a contract QoS."""
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE if qos.reliable
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      history=HistoryPolicy.KEEP_LAST, depth=qos.depth,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def node_parameters(node: Node) -> dict[str, Any]:
+    """The parameters a parameter file set on `node` (lists as tuples)."""
+    values = {}
+    for key, parameter in node.get_parameters_by_prefix('').items():
+        if key in ROS_PARAMETERS or key.startswith('qos_overrides.'):
+            continue
+        value = parameter.value
+        values[key] = tuple(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
+    return values
+
+
+def graph_topology(settings: dict[str, Any]) -> Topology:
+    """The topology named by a node's graph parameters (popped from `settings`)."""
+    source = str(settings.pop('source', 'simulator'))
+    if source not in SOURCES:
+        raise ConfigError(f'source: {source!r} is not one of {", ".join(SOURCES)}')
+    record = settings.pop('record', False)
+    realtime = settings.pop('realtime', False)
+    for name, value in (('record', record), ('realtime', realtime)):
+        if not isinstance(value, bool):
+            raise ConfigError(f'{name}: {value!r} is not a boolean')
+    try:
+        odometry_qos = contract.qos_profile(str(settings.pop('odometry_qos', 'sensor_data')))
+    except ValueError as exc:
+        raise ConfigError(f'odometry_qos: {exc}') from None
+    return topology(source, recorded=record, odometry_qos=odometry_qos, realtime=realtime)
+
+
+class Diagnostics:
+    """One node's /diagnostics: a DiagnosticArray with its status, at most once a period."""
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._name = node.get_fully_qualified_name()
+        self._publisher = node.create_publisher(message_class(convert.DIAGNOSTICS_TYPE),
+                                                contract.DIAGNOSTICS.name, 10)
+        self._last: int | None = None
+
+    def due(self, stamp: int) -> bool:
+        return self._last is None or stamp - self._last >= DIAGNOSTICS_PERIOD_NS
+
+    def publish(self, stamp: int, values: dict[str, object], level: int = 0,
+                message: str = 'ok') -> None:
+        self._last = stamp
+        self._publisher.publish(convert.encode_diagnostics(stamp, self._name, values, level, message))
+
+
+class NodeRuntime(Node):
+    """A node of the graph: its spec from the topology, its step function, raw CDR on ROS.
+
+    It subscribes to its inputs only once its outputs have matched their readers (so the first
+    message is never lost), starts a source's clock once its inputs have matched their writers
+    too, and counts inputs that do not decode or are rejected, per topic and reason.
+    """
+
+    def __init__(self, name: str, make_step: Callable[[dict[str, Any]], Step]) -> None:
+        super().__init__(name, namespace=contract.NAMESPACE,
+                         automatically_declare_parameters_from_overrides=True)
+        settings = node_parameters(self)
+        self.topology = graph_topology(settings)
+        self.spec = self.topology.node(name)
+        self.realtime = self.topology.realtime and self.spec.is_source
+        watchdog_s = settings.pop('watchdog_timeout_s', 0.0)
+        if not isinstance(watchdog_s, (int, float)) or isinstance(watchdog_s, bool) or not (
+                0.0 <= watchdog_s <= 60.0):
+            raise ConfigError(f'watchdog_timeout_s: {watchdog_s!r}; allowed: 0 (off) to 60 s')
+        self.step_function = make_step(settings)
+        self.joiner = Joiner(self.spec, newest_wins=self.topology.newest_wins,
+                             next_stamp=getattr(self.step_function, 'next_stamp', lambda _: 0))
+        kind = getattr(self.step_function, 'kind', 'usmc')
+        self._codecs = {topic.name: convert.topic_codec(topic, kind)
+                        for topic in (*self.spec.outputs, *(i.topic for i in self.spec.inputs))}
+        qos = ros_qos(contract.LOCKSTEP_QOS)
+        self._outputs = [(topic.name, self.create_publisher(message_class(topic.type_name),
+                                                              topic.name, qos))
+                            for topic in self.spec.outputs]
+        self.diagnostics = Diagnostics(self)
+        self.finished = Future()
+        self.rejected: dict[str, int] = {}
+        self._rejected_reported: dict[str, int] = {}
+        self.steps = 0
+        self._started_at = time.monotonic()
+        self._last_step_wall = time.monotonic()
+        self._subscriptions_made = False
+        self.safe = False
+        self._published_at: dict[int, float] = {}
+        self.latencies_s: list[float] = []
+        self.missed_deadlines = 0
+        # Inputs of the previous step close the loop's cycle: they are subscribed at once, the
+        # others only once every output reaches its readers.
+        self._subscribe('previous')
+        self._barrier = self.create_timer(0.01, self._poll_barrier)
+        self._barrier_polls = 0
+        if watchdog_s > 0.0:
+            self._watchdog_s = float(watchdog_s)
+            self.create_timer(SAFE_PERIOD_S, self._watchdog)
+
+    # --- start --------------------------------------------------------------------------------
+    def _missing(self) -> list[str]:
+        missing = [f'{topic}: {publisher.get_subscription_count()}/'
+                   f'{self.topology.readers(self._topic(topic))} subscriptions'
+                   for topic, publisher in self._outputs
+                   if publisher.get_subscription_count() < self.topology.readers(self._topic(topic))]
+        missing += [f'{s.topic_name}: {s.get_publisher_count()}/{self.topology.writers(self._topic(s.topic_name.removeprefix(contract.NAMESPACE + "/")))} publishers'
+                    for s in self.subscriptions if s.get_publisher_count() < self.topology.writers(
+                        self._topic(s.topic_name.removeprefix(contract.NAMESPACE + '/')))]
+        return missing
+
+    def _topic(self, name: str) -> contract.Topic:
+        return next(topic for topic in contract.TOPICS if topic.name == name)
+
+    def _poll_barrier(self) -> None:
+        missing = self._missing()
+        if missing:
+            self._barrier_polls += 1
+            if self._barrier_polls % 500 == 0:
+                self.get_logger().info(f'waiting for: {"; ".join(missing)}')
+            return
+        if not self._subscriptions_made:
+            self._subscriptions_made = True
+            self._subscribe('same')
+            return                                   # and those inputs find their writers
+        self.destroy_timer(self._barrier)
+        if self.spec.is_source:
+            self._start_clock()
+
+    def _subscribe(self, join: str) -> None:
+        for item in self.spec.inputs:
+            if item.join != join:
+                continue
+            self.create_subscription(message_class(item.topic.type_name), item.topic.name,
+                                     lambda data, name=item.topic.name: self._on_input(name, data),
+                                     ros_qos(item.qos), raw=True)
+
+    def _start_clock(self) -> None:
+        self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
+        self._started_at = time.monotonic()
+        if self.realtime:
+            self.create_timer(self.step_function.period_ns / 1e9, self._on_tick)
+        self._run(*self.joiner.begin())
+
+    # --- steps --------------------------------------------------------------------------------
+    def _on_input(self, topic: str, data: bytes) -> None:
+        try:
+            arrays = self._codecs[topic].decode(data)
+            stamp = stamp_ns(data)
+        except convert.Rejected as exc:
+            self._reject(topic, exc.reason)
+            return
+        except CodecError:
+            self._reject(topic, 'undecodable')
+            return
+        if self.realtime:                               # a source's input answers its step
+            published_at = self._published_at.pop(stamp, None)
+            if published_at is not None:
+                self.latencies_s.append(time.monotonic() - published_at)
+        stale = self.joiner.stale
+        for step_stamp, inputs in self.joiner.offer(topic, stamp, arrays):
+            self._run(step_stamp, inputs)
+        if self.joiner.stale > stale and self.topology.source is None and topic == contract.ODOM.name:
+            self._reject(topic, 'stamp_not_increasing')
+
+    def _reject(self, topic: str, reason: str) -> None:
+        key = f'rejected_{reason}'
+        self.rejected[key] = self.rejected.get(key, 0) + 1
+        self.get_logger().warning(f'{topic}: input rejected ({reason})', throttle_duration_sec=1.0)
+
+    def _on_tick(self) -> None:
+        if self.finished.done():
+            return
+        if not self.joiner.answered():
+            self.missed_deadlines += 1
+        self._run(*self.joiner.source_step())
+
+    def _run(self, stamp: int, inputs: dict[str, Any]) -> None:
+        if self.finished.done():
+            return
+        outputs = self.step_function.step(stamp, inputs)
+        if outputs is None:
+            self._report(stamp, force=True)
+            self.get_logger().info(f'done: {self.steps} steps in '
+                                   f'{time.monotonic() - self._started_at:.3f} s')
+            self.finished.set_result(self.steps)
+            return
+        self._publish(stamp, outputs)
+        self.steps += 1
+        self._last_step_wall = time.monotonic()
+        if self.safe:
+            self.safe = False
+            self.get_logger().info('inputs are back: control resumed')
+            self._report(stamp, force=True)
+        elif self.diagnostics.due(stamp):
+            self._report(stamp)
+
+    def _publish(self, stamp: int, outputs: dict[str, Any]) -> None:
+        if self.realtime:
+            self._published_at[stamp] = time.monotonic()
+            self._published_at.pop(stamp - 100 * self.step_function.period_ns, None)
+        for topic, publisher in self._outputs:
+            value = outputs.get(topic)
+            if value is not None:
+                publisher.publish(value if isinstance(value, bytes)
+                                  else self._codecs[topic].encode(stamp, value))
+
+    def _watchdog(self) -> None:
+        silent_s = time.monotonic() - self._last_step_wall
+        if silent_s < self._watchdog_s:
+            return
+        now = time.time_ns()
+        self._publish(now, self.step_function.safe_outputs())
+        entering = not self.safe
+        self.safe = True
+        if entering:
+            self.get_logger().error(f'no input for {silent_s:.2f} s: safe command')
+        if entering or self.diagnostics.due(now):
+            self._report(now, level=2, message=f'no input for {silent_s:.2f} s: safe command')
+
+    # --- diagnostics --------------------------------------------------------------------------
+    def status(self) -> dict[str, object]:
+        """The runtime's own figures, then the step's."""
+        values: dict[str, object] = {
+            'step': self.steps, 'sim_time_s': f'{(self.joiner.last_stamp or 0) / 1e9:.3f}',
+            'wall_time_s': f'{time.monotonic() - self._started_at:.3f}',
+            'stale_inputs': self.joiner.stale, 'safe_command': self.safe,
+            **self.step_function.status()}
+        if self.realtime:
+            latencies = np.array(self.latencies_s or [np.nan]) * 1e3
+            values.update(missed_deadlines=self.missed_deadlines,
+                          latency_p50_ms=f'{np.percentile(latencies, 50):.3f}',
+                          latency_p99_ms=f'{np.percentile(latencies, 99):.3f}',
+                          latency_max_ms=f'{np.max(latencies):.3f}')
+        return values
+
+    def _report(self, stamp: int, force: bool = False, level: int = 0, message: str = 'ok') -> None:
+        if not force and not self.diagnostics.due(stamp):
+            return
+        values = self.status()
+        new = {key: count - self._rejected_reported.get(key, 0) for key, count in self.rejected.items()}
+        self._rejected_reported = dict(self.rejected)
+        values.update({key: count for key, count in self.rejected.items()})
+        recent = sum(new.values())
+        if recent and level == 0:
+            level, message = 1, f'{recent} inputs rejected in the last period'
+        self.diagnostics.publish(stamp, values, level, message)
+
+
+def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
+    """Wait (at most `timeout_s` in all) until every reliable message these nodes published has
+    been acknowledged, by the recorder above all, so that leaving loses nothing."""
+    deadline = time.monotonic() + timeout_s
+    for node in nodes:
+        for publisher in node.publishers:
+            remaining = max(0.0, deadline - time.monotonic())
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
+
+
+def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) -> int:
+    """Initialise rclpy, build the nodes and spin them on one EventsExecutor until SIGINT,
+    SIGTERM or a node's `finished` future (exit code 0). Configuration errors are one line on
+    stderr and exit code 2."""
+    rclpy.init(args=list(args) if args is not None else None,
+               signal_handler_options=SignalHandlerOptions.NO)
+    stop = Future()
+
+    def request_stop(reason: str) -> None:
+        if not stop.done():
+            stop.set_result(reason)
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda number, _frame: request_stop(signal.Signals(number).name))
+    nodes: list[Node] = []
+    try:
+        nodes = list(build())
+        executor = EventsExecutor()
+        for node in nodes:
+            finished = getattr(node, 'finished', None)
+            if finished is not None:
+                finished.add_done_callback(lambda _: request_stop('finished'))
+            executor.add_node(node)
+            node.create_timer(0.1, lambda: None)        # lets Python run the signal handler
+        while not stop.done():        # with a timeout: the EventsExecutor of the wheels stalls
+            executor.spin_until_future_complete(stop, timeout_sec=1.0)   # timers without one
+        for node in nodes:
+            before_exit = getattr(node, 'before_exit', None)
+            if before_exit is not None:
+                before_exit(executor)
+    except ValueError as exc:                           # ConfigError, pydantic's errors
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)
+        flush_publishers(nodes)
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(name: str, make_step: Callable[[dict[str, Any]], Step]) -> int:
+    """Console entry of one node: `python -m MODULE --ros-args --params-file FILE`."""
+    return run(lambda: [NodeRuntime(name, make_step)], sys.argv)

@@ -1,0 +1,44 @@
+"""What a node is to the runtime: a step function around a pure core.
+
+`step(stamp, inputs) -> outputs`: stamp in integer ns, inputs and outputs keyed by contract
+topic name, each a dict of arrays in the cores' frames (an output may also be CDR bytes, passed
+through as recorded). A source returns None when its run is over. No ROS, no executors, no bytes
+to build.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+Arrays = dict[str, Any]
+
+
+class ConfigError(ValueError):
+    """A node's parameters or files are not valid; the message names the field and the value."""
+
+
+class Step(Protocol):
+    """A node's step function and what it reports."""
+
+    def step(self, stamp: int, inputs: dict[str, Arrays]) -> dict[str, Arrays | bytes] | None:
+        """The outputs of the step at `stamp` (ns), or None when a source has finished."""
+
+    def status(self) -> dict[str, object]:
+        """Values for /diagnostics (strings or numbers)."""
+
+
+class SourceStep(Step, Protocol):
+    """A step that owns the clock: its nominal period (ns, the real-time timer's) and the stamp
+    of each step."""
+
+    period_ns: int
+
+    def next_stamp(self, last: int | None) -> int:
+        """The stamp of the step after `last` (None: the first), ns."""
+
+
+class WatchedStep(Step, Protocol):
+    """A step with a safe output for when its inputs stop (the controller of a real vehicle)."""
+
+    def safe_outputs(self) -> dict[str, Arrays]:
+        """What to publish when no input has come for the watchdog's time."""
