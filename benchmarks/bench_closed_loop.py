@@ -34,7 +34,7 @@ def stage_breakdown(duration_s: float) -> dict[str, float]:
         odometry = plant.measured_odometry()
         reference = trajectory.reference(odometry.t)
         marks.append(time.perf_counter())
-        estimate = observer.observe(odometry.t, odometry.eta, odometry.nu, odometry.std)
+        estimate = observer.observe(round(odometry.t * 1e9), odometry.eta, odometry.nu, odometry.std)
         marks.append(time.perf_counter())
         output = controller.command(odometry.t, estimate.eta, estimate.nu, reference,
                                     estimate.lumped_uncertainty)

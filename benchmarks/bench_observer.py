@@ -30,7 +30,7 @@ def odometry(steps: int) -> list[tuple[float, np.ndarray, np.ndarray]]:
 def seconds_per_step(observer: LumpedUncertaintyObserver, samples: list, command: np.ndarray) -> float:
     start = time.perf_counter()
     for t, eta, nu in samples:
-        observer.observe(t, eta, nu)
+        observer.observe(round(t * 1e9), eta, nu)
         observer.command(command)
     return (time.perf_counter() - start) / len(samples)
 

@@ -220,6 +220,8 @@ class GraphListener:
         from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
 
+        from airship_runtime.ros import ros_qos
+
         os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=domain_id)
@@ -228,7 +230,7 @@ class GraphListener:
         self._node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name, self._on_array, 10)
         if clock:
             self._node.create_subscription(Clock, contract.CLOCK.name, self._on_clock,
-                                           contract.LOCKSTEP_QOS)
+                                           ros_qos(contract.LOCKSTEP_QOS))
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
         self.values: dict[str, dict[str, str]] = {}

@@ -38,8 +38,8 @@ def test_subclass_equals_stock_filterpy_over_1000_steps(vehicle: Vehicle, alpha:
     _, samples = flight_data(1000)
     largest = 0.0
     for t, eta, nu, command in samples:
-        a = fast.observe(t, eta, nu)
-        b = stock.observe(t, eta, nu)
+        a = fast.observe(round(t * 1e9), eta, nu)
+        b = stock.observe(round(t * 1e9), eta, nu)
         fast.command(command)
         stock.command(command)
         largest = max(largest, float(np.max(np.abs(a.lumped_uncertainty - b.lumped_uncertainty))),
@@ -61,7 +61,7 @@ def test_recovers_a_constant_lumped_uncertainty_step(vehicle: Vehicle) -> None:
     for k in range(int(6.0 / STEP)):
         t = k * STEP
         measured = x[:12] + rng.normal(0.0, noise)
-        estimates.append(observer.observe(t, measured[:6], measured[6:], noise).lumped_uncertainty)
+        estimates.append(observer.observe(round(t * 1e9), measured[:6], measured[6:], noise).lumped_uncertainty)
         observer.command(trim.actuators)
         x[12:] = step if t >= 1.0 else 0.0
         for _ in range(4):                                       # finer truth than the observer
@@ -79,7 +79,7 @@ def test_covariance_stays_positive_definite_over_100k_steps(vehicle: Vehicle) ->
     _, samples = flight_data(100_000, seed=1)
     smallest = np.inf
     for k, (t, eta, nu, command) in enumerate(samples):
-        observer.observe(t, eta, nu)
+        observer.observe(round(t * 1e9), eta, nu)
         observer.command(command)
         if k % 1000 == 0:
             smallest = min(smallest, float(np.linalg.eigvalsh(observer.filter.P)[0]))
@@ -94,9 +94,9 @@ def test_a_failed_cholesky_resets_the_covariance_and_is_counted(vehicle: Vehicle
     observer.command(np.array([3.7, 0.0, 0.1, 0.1, 0.0, 0.0]))
     eta = np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0])
     nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    observer.observe(0.0, eta, nu)
+    observer.observe(0, eta, nu)
     observer.filter.P[0, 0] = -1.0                                # not positive definite
-    estimate = observer.observe(STEP, eta + [0.01, 0, 0, 0, 0, 0], nu)
+    estimate = observer.observe(round(STEP * 1e9), eta + [0.01, 0, 0, 0, 0, 0], nu)
     assert estimate.covariance_resets == 1
     assert np.linalg.eigvalsh(observer.filter.P)[0] > 0
     np.testing.assert_allclose(estimate.eta[0], 0.01, atol=0.01)  # the mean was kept and updated
@@ -108,6 +108,6 @@ def test_inconsistent_odometry_never_raises(vehicle: Vehicle) -> None:
     eta = np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0])              # frozen position ...
     nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])                 # ... while flying at 5 m/s
     for k in range(3000):
-        estimate = observer.observe(k * STEP, eta, nu, np.full(12, 1e-3))
+        estimate = observer.observe(round(k * STEP * 1e9), eta, nu, np.full(12, 1e-3))
     assert np.all(np.isfinite(estimate.lumped_uncertainty))
     assert np.linalg.eigvalsh(observer.filter.P)[0] > 0

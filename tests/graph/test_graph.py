@@ -17,7 +17,8 @@ from rosbags.rosbag2 import Reader
 
 from airship_controller.trajectory import make_trajectory
 from airship_msgs import contract
-from airship_sil.bag import leading_stamp_ns, read_run
+from airship_msgs.codec import message_class, stamp_ns
+from airship_sil.bag import read_run
 from airship_sil.loop import SIGNALS, run_scenario
 from airship_sim.scenario import load_scenario
 
@@ -61,7 +62,7 @@ def test_every_topic_at_500_hz_with_the_stamps_of_the_step(messages) -> None:
     for run in messages.values():
         expected = np.arange(STEPS, dtype=np.int64) * STEP_NS
         for topic in LOOP_TOPICS:
-            stamps = np.array([leading_stamp_ns(raw) for raw in run[topic.name]])
+            stamps = np.array([stamp_ns(raw) for raw in run[topic.name]])
             assert len(stamps) == STEPS, topic.name           # every step, once (no cross-talk)
             np.testing.assert_array_equal(stamps, expected, err_msg=topic.name)
         assert run['/diagnostics'], 'no diagnostics'
@@ -72,16 +73,16 @@ def test_frames_and_units_follow_rep_103(messages) -> None:
     frames = {'odom': ('odom', 'base_link'), 'truth/odom': ('odom', 'base_link'),
               'estimate/odom': ('odom', 'base_link')}
     for name, (frame, child) in frames.items():
-        odometry = deserialize_message(run[name][-1], contract.ODOM.message_class())
+        odometry = deserialize_message(run[name][-1], message_class(contract.ODOM.type_name))
         assert (odometry.header.frame_id, odometry.child_frame_id) == (frame, child)
         position = odometry.pose.pose.position
         assert position.z == pytest.approx(50.0, abs=1.0)     # ENU: up is +z, 50 m altitude
         assert position.y == pytest.approx(5.0 * (DURATION_S - 0.002), abs=1.0)   # north leg
         assert odometry.twist.twist.linear.x == pytest.approx(5.0, abs=0.5)      # FLU: forward
     lumped = deserialize_message(run['estimate/lumped_uncertainty'][-1],
-                                 contract.ESTIMATE_LUMPED_UNCERTAINTY.message_class())
+                                 message_class(contract.ESTIMATE_LUMPED_UNCERTAINTY.type_name))
     assert lumped.header.frame_id == 'base_link'
-    reference = deserialize_message(run['reference'][-1], contract.REFERENCE.message_class())
+    reference = deserialize_message(run['reference'][-1], message_class(contract.REFERENCE.type_name))
     assert reference.header.frame_id == 'odom'
 
 

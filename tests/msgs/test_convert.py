@@ -1,80 +1,200 @@
-"""Core arrays <-> messages: round trips, frame ids, exact stamps."""
+"""The contract's codecs against rclpy's own serializer (the oracle), over random values.
+
+Bytes agree everywhere but in alignment padding, whose content CDR leaves open (Fast DDS leaves
+it uninitialised); decoding equals `deserialize_message`; core arrays survive a round trip.
+"""
 
 from __future__ import annotations
 
+import math
+import string
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message, serialize_message
 
-from airship_msgs import contract, convert
+from airship_msgs import codec, contract, convert
 
-
-def test_stamps_are_exact_nanoseconds() -> None:
-    time = convert.stamp(123.456)
-    assert (time.sec, time.nanosec) == (123, 456_000_000)
-    for k in (0, 1, 7, 99_999, 100_000):
-        assert convert.stamp(k * 0.002).nanosec % 2_000_000 == 0
-        assert convert.seconds(convert.stamp(k * 0.002)) == pytest.approx(k * 0.002, abs=1e-12)
-
-
-def test_odometry_round_trip_with_covariance() -> None:
-    rng = np.random.default_rng(3)
-    eta = np.array([12.0, -4.0, -50.0, 0.05, -0.04, 2.9])
-    nu = np.array([5.0, 0.2, -0.1, 0.01, 0.02, -0.03])
-    std = rng.uniform(0.01, 0.1, 12)
-    message = convert.odometry_message(7.5, eta, nu, std)
-    assert message.header.frame_id == contract.ODOM_FRAME
-    assert message.child_frame_id == contract.BASE_LINK_FRAME
-    assert message.pose.pose.position.z == pytest.approx(50.0)            # altitude up
-    assert message.twist.twist.linear.y == pytest.approx(-0.2)            # FLU
-    t, eta_back, nu_back, std_back = convert.odometry_arrays(message)
-    assert t == 7.5
-    np.testing.assert_allclose(eta_back, eta, atol=1e-12)
-    np.testing.assert_allclose(nu_back, nu, atol=1e-15)
-    np.testing.assert_allclose(std_back, std, atol=1e-15)
-    assert convert.quaternion_norm_error(message) < 1e-12
+finite = st.floats(-1e6, 1e6, allow_nan=False)
+vectors = st.lists(finite, min_size=6, max_size=6).map(np.array)
+angles = st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(-3.1, 3.1)).map(np.array)
+stamps = st.integers(0, 2**31 * 10**9 - 1)
+#: Frame ids, node and key names: ASCII (rclpy's serializer crashes on some other strings).
+names = st.text(string.ascii_letters + string.digits + '_/. ', max_size=12)
 
 
-def test_actuators_lumped_uncertainty_wrench_state_and_reference_round_trip() -> None:
-    u = np.array([3.7, -0.2, 0.1, 0.05, -0.3, 1.2])
-    t, back = convert.actuator_array(convert.actuator_message(2.0, u))
-    assert t == 2.0
-    np.testing.assert_array_equal(back, u)                                  # no frame change
+def significant(cls: type, tree: object, data: bytes) -> bytes:
+    """`data` with its padding bytes zeroed."""
+    out = bytearray(data)
+    for start, end in codec.padding_ranges(cls, tree):
+        out[start:end] = bytes(end - start)
+    return bytes(out)
 
-    d = np.array([1.0, -2.0, 3.0, 0.1, -0.2, 0.3])
-    cov = np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
-    cov[1, 5] = cov[5, 1] = 0.4
-    message = convert.lumped_uncertainty_message(2.0, d, cov)
-    assert message.wrench.force.y == 2.0 and message.wrench.torque.z == -0.3
-    _, d_back, cov_back = convert.lumped_uncertainty_arrays(message)
-    np.testing.assert_allclose(d_back, d)
-    np.testing.assert_allclose(cov_back, cov)
 
-    _, tau = convert.wrench_array(convert.wrench_message(2.0, d))
-    np.testing.assert_allclose(tau, d)
+def sample_message(type_name: str, draw: st.DrawFn) -> object:
+    """A message object of `type_name` with random values, strings and sequence lengths."""
+    cls = codec.message_class(type_name)
 
-    s = np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03])
-    e = np.array([1.0, 2.0, -0.5, 0.0, 0.1, 0.2])
-    state = convert.controller_state_message(2.0, 'usmc', s, e, np.array([1, 2, -50, 0, 0, 0.0]),
-                                             np.array([True, False, False, False, False, True]))
-    assert state.controller == 'usmc' and list(state.saturated) == [True, False, False, False, False, True]
-    assert state.desired_pose[2] == 50.0 and state.desired_pose[5] == pytest.approx(np.pi / 2)
-    _, s_back, e_back, eta_d_back, saturated_back = convert.controller_state_arrays(state)
-    np.testing.assert_allclose(s_back, s)
-    np.testing.assert_allclose(e_back, e)
-    np.testing.assert_allclose(eta_d_back, [1, 2, -50, 0, 0, 0], atol=1e-12)
-    np.testing.assert_array_equal(saturated_back, [1, 0, 0, 0, 0, 1])
+    def fill(node: object, slot_cls: type) -> object:
+        message = slot_cls()
+        for name, slot in zip(slot_cls.get_fields_and_field_types(), slot_cls.SLOT_TYPES):
+            current = getattr(message, name)
+            if isinstance(current, str):
+                setattr(message, name, draw(names))
+            elif isinstance(current, bool):
+                setattr(message, name, draw(st.booleans()))
+            elif isinstance(current, float):
+                setattr(message, name, draw(finite))
+            elif isinstance(current, bytes):
+                setattr(message, name, bytes([draw(st.integers(0, 255))]))
+            elif isinstance(current, int):
+                setattr(message, name, draw(st.integers(0, 2**31 - 1)))
+            elif isinstance(current, np.ndarray):
+                current[:] = draw(st.lists(finite, min_size=len(current), max_size=len(current)))
+            elif isinstance(current, list) and current and isinstance(current[0], bool):
+                setattr(message, name, draw(st.lists(st.booleans(), min_size=len(current),
+                                                     max_size=len(current))))
+            elif isinstance(current, list):
+                value_type = getattr(slot, 'value_type', None)
+                count = draw(st.integers(0, 2))
+                if hasattr(value_type, 'namespaces'):
+                    nested = getattr(__import__('.'.join(value_type.namespaces), fromlist=['x']),
+                                     value_type.name)
+                    setattr(message, name, [fill(None, nested) for _ in range(count)])
+                elif 'String' in type(value_type).__name__:
+                    setattr(message, name, [draw(names) for _ in range(count)])
+                else:
+                    setattr(message, name, [draw(finite) for _ in range(count)])
+            elif hasattr(current, 'get_fields_and_field_types'):
+                setattr(message, name, fill(None, type(current)))
+        return message
 
-    eta_d = np.array([10.0, 20.0, -50.0, 0.0, 0.0, 0.7])
-    rates = np.array([4.0, 3.0, 0.0, 0.0, 0.0, 0.1])
-    accelerations = np.array([-0.3, 0.4, 0.0, 0.0, 0.0, 0.01])
-    reference = convert.reference_message(9.0, eta_d, rates, accelerations)
-    assert reference.header.frame_id == contract.ODOM_FRAME
-    assert reference.points[0].velocities[0].angular.z == pytest.approx(-0.1)   # yaw rate about up
-    t, eta_back, rates_back, acc_back = convert.reference_arrays(reference)
-    assert t == 9.0
-    np.testing.assert_allclose(eta_back, eta_d, atol=1e-12)
-    np.testing.assert_allclose(rates_back, rates)
-    np.testing.assert_allclose(acc_back, accelerations)
+    return fill(None, cls)
+
+
+CONTRACT_TYPES = sorted({topic.type_name for topic in contract.TOPICS})
+
+
+@pytest.mark.parametrize('type_name', CONTRACT_TYPES)
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_encoding_matches_rclpy_and_decoding_matches_deserialize(type_name: str, data) -> None:
+    cls = codec.message_class(type_name)
+    message = sample_message(type_name, data.draw)
+    oracle = serialize_message(message)
+    ours = codec.encode_tree(cls, message)
+    assert len(ours) == len(oracle)
+    assert significant(cls, message, ours) == significant(cls, message, oracle)
+    assert deserialize_message(ours, cls) == message
+    assert codec.encode_tree(cls, codec.decode_tree(cls, oracle)) == ours
+
+
+ODOMETRY_ARRAYS = st.fixed_dictionaries({
+    'eta': st.tuples(finite, finite, finite).map(np.array), 'angles': angles, 'nu': vectors,
+    'std': st.lists(st.floats(0, 10), min_size=12, max_size=12).map(np.array)})
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays=ODOMETRY_ARRAYS, stamp=stamps)
+def test_odometry_codec_round_trip_and_oracle(arrays: dict, stamp: int) -> None:
+    eta = np.concatenate([arrays['eta'], arrays['angles']])
+    for topic in (contract.ODOM, contract.TRUTH_ODOM, contract.ESTIMATE_ODOM):
+        topic_codec = convert.topic_codec(topic)
+        data = topic_codec.encode(stamp, {'eta': eta, 'nu': arrays['nu'], 'std': arrays['std']})
+        message = deserialize_message(data, topic_codec.message_class)
+        assert codec.stamp_ns(data) == stamp == message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
+        assert (message.header.frame_id, message.child_frame_id) == ('odom', 'base_link')
+        assert message.pose.pose.position.z == pytest.approx(-eta[2])        # ENU: up
+        assert message.twist.twist.linear.y == pytest.approx(-arrays['nu'][1])  # FLU: left
+        back = topic_codec.decode(serialize_message(message))
+        np.testing.assert_allclose(back['eta'], eta, rtol=1e-12, atol=1e-6)
+        np.testing.assert_allclose(back['nu'], arrays['nu'])
+        np.testing.assert_allclose(back['std'], arrays['std'], rtol=1e-12, atol=1e-150)  # std**2 underflows
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=vectors, b=vectors, c=vectors, angle=angles, flags=st.lists(st.booleans(), min_size=6,
+                                                                    max_size=6), stamp=stamps,
+       kind=st.sampled_from(['smc', 'usmc']))
+def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, kind) -> None:
+    pose = np.concatenate([a[:3], angle])
+    cases = {
+        contract.ACTUATORS: {'u': a}, contract.APPLIED: {'u': b}, contract.WRENCH: {'wrench': a},
+        contract.ESTIMATE_LUMPED_UNCERTAINTY: {'lumped_uncertainty': a, 'covariance': np.outer(b, b)},
+        contract.TRUTH_LUMPED_UNCERTAINTY: {'lumped_uncertainty': b, 'std': np.zeros(6)},
+        contract.REFERENCE: {'eta': pose, 'eta_dot': b, 'eta_ddot': c},
+        contract.CONTROLLER_STATE: {'sliding_surface': a, 'tracking_error': b,
+                                    'eta_d': np.concatenate([a[:3], [0.0, 0.0, angle[2]]]),
+                                    'saturated': np.array(flags)},
+        contract.CLOCK: {},
+    }
+    for topic, arrays in cases.items():
+        topic_codec = convert.topic_codec(topic, kind)
+        data = topic_codec.encode(stamp, arrays)
+        message = deserialize_message(data, topic_codec.message_class)       # the oracle reads it
+        assert serialize_message(message) == data or len(serialize_message(message)) == len(data)
+        back = topic_codec.decode(serialize_message(message))
+        assert codec.stamp_ns(data) == stamp
+        for key, value in back.items():
+            expected = arrays.get(key)
+            if key == 'std' and expected is None:
+                expected = np.sqrt(np.diag(arrays['covariance']))
+            if expected is not None:
+                np.testing.assert_allclose(np.asarray(value, dtype=float), np.asarray(expected, dtype=float),
+                                           rtol=1e-12, atol=1e-9, err_msg=f'{topic.name} {key}')
+    state = deserialize_message(convert.topic_codec(contract.CONTROLLER_STATE, kind).encode(
+        stamp, cases[contract.CONTROLLER_STATE]), codec.message_class(contract.CONTROLLER_STATE.type_name))
+    assert state.controller == kind and list(state.saturated) == flags
+
+
+def test_whole_topics_decode_in_one_call_like_single_messages() -> None:
+    odometry = convert.topic_codec(contract.ODOM)
+    rng = np.random.default_rng(4)
+    rows = [{'eta': np.concatenate([rng.normal(size=3), rng.uniform(-1, 1, 3)]), 'nu': rng.normal(size=6),
+             'std': rng.uniform(0, 1, 12)} for _ in range(50)]
+    messages = [odometry.encode(k * 2_000_000, row) for k, row in enumerate(rows)]
+    many = odometry.decode_many(messages)
+    assert many['eta'].shape == (50, 6)
+    for k, data in enumerate(messages):
+        single = odometry.decode(data)
+        for key in single:
+            np.testing.assert_array_equal(many[key][k], single[key])
+
+
+@pytest.mark.parametrize('data, reason', [
+    (b'', 'shorter than the CDR encapsulation header'),
+    (b'\x00\x01\x00\x00\x01', 'needs bytes'),
+    (b'\x07\x07\x00\x00' + bytes(200), 'not plain CDR'),
+])
+def test_bytes_that_do_not_decode_are_codec_errors(data: bytes, reason: str) -> None:
+    with pytest.raises(codec.CodecError, match=reason):
+        convert.topic_codec(contract.ODOM).decode(data)
+
+
+def test_a_sequence_length_past_the_end_is_a_codec_error() -> None:
+    reference = convert.topic_codec(contract.REFERENCE)
+    data = bytearray(reference.encode(0, {'eta': np.zeros(6), 'eta_dot': np.zeros(6),
+                                          'eta_ddot': np.zeros(6)}))
+    data[20:24] = (10**6).to_bytes(4, 'little')          # the joint_names count
+    with pytest.raises(codec.CodecError):
+        reference.decode(bytes(data))
+
+
+def test_odometry_a_filter_must_not_fuse_is_rejected_with_its_reason() -> None:
+    odometry = convert.topic_codec(contract.ODOM)
+    cls = odometry.message_class
+    good = deserialize_message(odometry.encode(0, {'eta': np.zeros(6), 'nu': np.zeros(6)}), cls)
+    cases = {'non_finite': lambda m: setattr(m.pose.pose.position, 'x', math.nan),
+             'non_unit_quaternion': lambda m: setattr(m.pose.pose.orientation, 'w', 2.0),
+             'wrong_frame': lambda m: setattr(m.header, 'frame_id', 'map')}
+    for reason, spoil in cases.items():
+        message = deserialize_message(serialize_message(good), cls)
+        spoil(message)
+        with pytest.raises(convert.Rejected) as raised:
+            odometry.decode(serialize_message(message))
+        assert raised.value.reason == reason
 
 
 def test_contract_names_resolve_under_the_namespace() -> None:

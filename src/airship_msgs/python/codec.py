@@ -190,11 +190,10 @@ def _encode_items(writer: _Writer, value_type: Any, items: Any, path: str, size:
 
 
 def _encode_whole(cls: Any, tree: Any) -> _Writer:
-    """A writer holding the whole message, its length padded to a multiple of 4 as Fast DDS
-    sends it."""
+    """A writer holding the whole message, as `serialize_message` makes it (Fast DDS then pads
+    the length to a multiple of 4 on the wire)."""
     writer = _Writer()
     _encode_message(writer, cls, tree, '')
-    writer.align(4)
     return writer
 
 
@@ -322,6 +321,8 @@ class Layout:
         writer = _encode_whole(cls, prototype)
         self.template = bytes(writer.out)
         self.size = len(self.template)
+        #: As serialised, and as received (the wire pads the length to a multiple of 4).
+        self._sizes = (self.size, self.size + (-self.size % 4))
         self._constants = [(0, 2), *writer.constants]
         names, formats, offsets = ['sec', 'nanosec'], ['<i4', '<u4'], [4, 8]
         first = writer.leaves[:2]
@@ -334,6 +335,7 @@ class Layout:
             offsets.append(offset)
         self.dtype = np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
                                'itemsize': self.size})
+        self._spec = {'names': names, 'formats': formats, 'offsets': offsets}
         self._buffer = bytearray(self.template)
         self._record = np.frombuffer(self._buffer, self.dtype, count=1)[0]
         self._blocks = self._contiguous_blocks(names[2:], formats[2:], offsets[2:])
@@ -384,8 +386,8 @@ class Layout:
         """Whether `data` has this layout: the size, little-endian CDR, and the strings and
         sequence counts of the prototype (padding may differ)."""
         template = self.template
-        return len(data) == self.size and all(data[a:b] == template[a:b]
-                                              for a, b in self._constants)
+        return len(data) in self._sizes and all(data[a:b] == template[a:b]
+                                                for a, b in self._constants)
 
     def decode(self, data: bytes | memoryview) -> np.void:
         """The record of one message (fields read-only views of `data`); CodecError if the
@@ -419,7 +421,13 @@ class Layout:
         if bad is not None:
             raise CodecError(f'message {bad} does not have the layout of '
                              f'{self.message_class.__name__}')
-        return np.frombuffer(b''.join(messages), self.dtype)
+        sizes = {len(data) for data in messages}
+        if len(sizes) > 1:                                   # some padded, some not: pad all
+            messages = [bytes(data).ljust(self._sizes[1], b'\x00') for data in messages]
+        itemsize = len(messages[0]) if messages else self.size
+        dtype = self.dtype if itemsize == self.size else np.dtype(
+            {**self._spec, 'itemsize': itemsize})
+        return np.frombuffer(b''.join(messages), dtype)
 
     def encode(self, stamp_ns: int, values: dict[str, Any]) -> bytes:
         """CDR bytes of the prototype with the stamp (ns) and `values` (field name -> array)."""
