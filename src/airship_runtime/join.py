@@ -28,7 +28,10 @@ class Joiner:
     #: Source nodes: the stamp of the step after the one given (None: the first), ns.
     next_stamp: Callable[[int | None], int] = lambda last: 0
     last_stamp: int | None = None
-    stale: int = 0
+    #: Inputs dropped: stamped at or before the last step (`late`), or an incomplete stamp
+    #: that a newer complete one overtook (`overtaken`, newest wins only).
+    late: int = 0
+    overtaken: int = 0
     _same: tuple[str, ...] = field(init=False)
     _previous: tuple[str, ...] = field(init=False)
     _pending: dict[int, dict[str, Arrays]] = field(init=False, default_factory=dict)
@@ -48,7 +51,7 @@ class Joiner:
             held[stamp] = arrays
         else:
             if self.last_stamp is not None and stamp <= self.last_stamp:
-                self.stale += 1                          # a step at or after it was made
+                self.late += 1                           # a step at or after it was made
                 return []
             self._pending.setdefault(stamp, {})[topic] = arrays
         return self._ready() if not (self.newest_wins and self.spec.is_source) else []
@@ -94,7 +97,7 @@ class Joiner:
                 inputs = self._pending.pop(stamp)
                 for older in [s for s in self._pending if s < stamp]:
                     del self._pending[older]
-                    self.stale += 1
+                    self.overtaken += 1
             for name, held in self._held.items():
                 if not self.newest_wins:
                     for old in [s for s in held if self.last_stamp is not None and s <= self.last_stamp]:

@@ -33,8 +33,6 @@ from airship_runtime.topology import SOURCES, Topology, topology
 
 #: Parameters that rclpy declares on every node; they are not the step's.
 ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
-#: Parameters of the node's place in the graph, the same for every node of one graph.
-GRAPH_PARAMETERS = ('source', 'record', 'realtime', 'odometry_qos', 'watchdog_timeout_s')
 #: How often a node reports on /diagnostics, in stamp time (ns).
 DIAGNOSTICS_PERIOD_NS = 1_000_000_000
 #: The watchdog's safe output is sent this often (s).
@@ -81,7 +79,6 @@ class Diagnostics:
     """One node's /diagnostics: a DiagnosticArray with its status, at most once a period."""
 
     def __init__(self, node: Node) -> None:
-        self._node = node
         self._name = node.get_fully_qualified_name()
         self._publisher = node.create_publisher(message_class(convert.DIAGNOSTICS_TYPE),
                                                 contract.DIAGNOSTICS.name, 10)
@@ -124,7 +121,11 @@ class NodeRuntime(Node):
         qos = ros_qos(contract.LOCKSTEP_QOS)
         self._outputs = [(topic.name, self.create_publisher(message_class(topic.type_name),
                                                               topic.name, qos))
-                            for topic in self.spec.outputs]
+                         for topic in self.spec.outputs]
+        #: The start barrier: (endpoint, kind, how many it must match), from the topology.
+        self._expected: list[tuple[Any, str, int]] = [
+            (publisher, 'subscriptions', self.topology.readers(topic))
+            for topic, (_, publisher) in zip(self.spec.outputs, self._outputs)]
         self.diagnostics = Diagnostics(self)
         self.finished = Future()
         self.rejected: dict[str, int] = {}
@@ -148,17 +149,14 @@ class NodeRuntime(Node):
 
     # --- start --------------------------------------------------------------------------------
     def _missing(self) -> list[str]:
-        missing = [f'{topic}: {publisher.get_subscription_count()}/'
-                   f'{self.topology.readers(self._topic(topic))} subscriptions'
-                   for topic, publisher in self._outputs
-                   if publisher.get_subscription_count() < self.topology.readers(self._topic(topic))]
-        missing += [f'{s.topic_name}: {s.get_publisher_count()}/{self.topology.writers(self._topic(s.topic_name.removeprefix(contract.NAMESPACE + "/")))} publishers'
-                    for s in self.subscriptions if s.get_publisher_count() < self.topology.writers(
-                        self._topic(s.topic_name.removeprefix(contract.NAMESPACE + '/')))]
+        """What the start barrier still waits for, for the log."""
+        missing = []
+        for endpoint, kind, expected in self._expected:
+            matched = (endpoint.get_subscription_count() if kind == 'subscriptions'
+                       else endpoint.get_publisher_count())
+            if matched < expected:
+                missing.append(f'{endpoint.topic_name}: {matched}/{expected} {kind}')
         return missing
-
-    def _topic(self, name: str) -> contract.Topic:
-        return next(topic for topic in contract.TOPICS if topic.name == name)
 
     def _poll_barrier(self) -> None:
         missing = self._missing()
@@ -179,9 +177,11 @@ class NodeRuntime(Node):
         for item in self.spec.inputs:
             if item.join != join:
                 continue
-            self.create_subscription(message_class(item.topic.type_name), item.topic.name,
-                                     lambda data, name=item.topic.name: self._on_input(name, data),
-                                     ros_qos(item.qos), raw=True)
+            subscription = self.create_subscription(
+                message_class(item.topic.type_name), item.topic.name,
+                lambda data, name=item.topic.name: self._on_input(name, data),
+                ros_qos(item.qos), raw=True)
+            self._expected.append((subscription, 'publishers', self.topology.writers(item.topic)))
 
     def _start_clock(self) -> None:
         self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
@@ -205,11 +205,8 @@ class NodeRuntime(Node):
             published_at = self._published_at.pop(stamp, None)
             if published_at is not None:
                 self.latencies_s.append(time.monotonic() - published_at)
-        stale = self.joiner.stale
         for step_stamp, inputs in self.joiner.offer(topic, stamp, arrays):
             self._run(step_stamp, inputs)
-        if self.joiner.stale > stale and self.topology.source is None and topic == contract.ODOM.name:
-            self._reject(topic, 'stamp_not_increasing')
 
     def _reject(self, topic: str, reason: str) -> None:
         key = f'rejected_{reason}'
@@ -272,7 +269,7 @@ class NodeRuntime(Node):
         values: dict[str, object] = {
             'step': self.steps, 'sim_time_s': f'{(self.joiner.last_stamp or 0) / 1e9:.3f}',
             'wall_time_s': f'{time.monotonic() - self._started_at:.3f}',
-            'stale_inputs': self.joiner.stale, 'safe_command': self.safe,
+            'stale_inputs': self.joiner.overtaken, 'safe_command': self.safe,
             **self.step_function.status()}
         if self.realtime:
             latencies = np.array(self.latencies_s or [np.nan]) * 1e3
@@ -286,9 +283,12 @@ class NodeRuntime(Node):
         if not force and not self.diagnostics.due(stamp):
             return
         values = self.status()
-        new = {key: count - self._rejected_reported.get(key, 0) for key, count in self.rejected.items()}
-        self._rejected_reported = dict(self.rejected)
-        values.update({key: count for key, count in self.rejected.items()})
+        rejected = dict(self.rejected)
+        if self.joiner.late:
+            rejected['rejected_stamp_not_increasing'] = self.joiner.late
+        new = {key: count - self._rejected_reported.get(key, 0) for key, count in rejected.items()}
+        self._rejected_reported = rejected
+        values.update(rejected)
         recent = sum(new.values())
         if recent and level == 0:
             level, message = 1, f'{recent} inputs rejected in the last period'

@@ -179,7 +179,6 @@ def write_run_bag(log: RunLog, path: Path, run_metadata: dict[str, Any],
         for topic in topics:
             arrays = {key: log[signal][k] for key, signal in by_topic.get(topic.name, {}).items()}
             arrays.setdefault('eta_ddot', np.zeros(6))           # the log keeps no eta_ddot
-            arrays.setdefault('nu', np.zeros(6))
             if topic is contract.CONTROLLER_STATE:
                 arrays['saturated'] = arrays['saturated'].astype(bool)
             writer.write(topic.resolved(), stamp,

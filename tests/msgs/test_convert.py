@@ -37,7 +37,7 @@ def sample_message(type_name: str, draw: st.DrawFn) -> object:
     """A message object of `type_name` with random values, strings and sequence lengths."""
     cls = codec.message_class(type_name)
 
-    def fill(node: object, slot_cls: type) -> object:
+    def fill(slot_cls: type) -> object:
         message = slot_cls()
         for name, slot in zip(slot_cls.get_fields_and_field_types(), slot_cls.SLOT_TYPES):
             current = getattr(message, name)
@@ -62,16 +62,16 @@ def sample_message(type_name: str, draw: st.DrawFn) -> object:
                 if hasattr(value_type, 'namespaces'):
                     nested = getattr(__import__('.'.join(value_type.namespaces), fromlist=['x']),
                                      value_type.name)
-                    setattr(message, name, [fill(None, nested) for _ in range(count)])
+                    setattr(message, name, [fill(nested) for _ in range(count)])
                 elif 'String' in type(value_type).__name__:
                     setattr(message, name, [draw(names) for _ in range(count)])
                 else:
                     setattr(message, name, [draw(finite) for _ in range(count)])
             elif hasattr(current, 'get_fields_and_field_types'):
-                setattr(message, name, fill(None, type(current)))
+                setattr(message, name, fill(type(current)))
         return message
 
-    return fill(None, cls)
+    return fill(cls)
 
 
 CONTRACT_TYPES = sorted({topic.type_name for topic in contract.TOPICS})
@@ -134,7 +134,8 @@ def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, ki
         topic_codec = convert.topic_codec(topic, kind)
         data = topic_codec.encode(stamp, arrays)
         message = deserialize_message(data, topic_codec.message_class)       # the oracle reads it
-        assert serialize_message(message) == data or len(serialize_message(message)) == len(data)
+        cls = topic_codec.message_class
+        assert significant(cls, message, serialize_message(message)) == significant(cls, message, data)
         back = topic_codec.decode(serialize_message(message))
         assert codec.stamp_ns(data) == stamp
         for key, value in back.items():

@@ -389,14 +389,6 @@ class Layout:
         return len(data) in self._sizes and all(data[a:b] == template[a:b]
                                                 for a, b in self._constants)
 
-    def decode(self, data: bytes | memoryview) -> np.void:
-        """The record of one message (fields read-only views of `data`); CodecError if the
-        bytes do not have this layout."""
-        if not self.fits(data):
-            raise CodecError(f'{len(data)} bytes do not have the layout of '
-                             f'{self.message_class.__name__} ({self.size} bytes)')
-        return np.frombuffer(data, self.dtype, count=1)[0]
-
     def fields(self, data: bytes | memoryview) -> dict[str, Any]:
         """The named fields of one message as read-only arrays (scalars for scalar fields)
         over `data`; CodecError if the bytes do not have this layout."""

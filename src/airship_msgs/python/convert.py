@@ -307,6 +307,3 @@ def decode_diagnostics(data: bytes | memoryview) -> dict[str, dict[str, str]]:
                              **{item['key']: item['value'] for item in status['values']}}
             for status in tree['status']}
 
-
-__all__ = ['Arrays', 'CodecError', 'Rejected', 'codec', 'topic_codec', 'stamp_ns',
-           'encode_diagnostics', 'decode_diagnostics', 'NANOSECONDS']

@@ -54,8 +54,6 @@ def body_frd_to_flu(vector_frd: np.ndarray) -> np.ndarray:
     return np.asarray(vector_frd, dtype=float) * FRD_FLU_SIGNS
 
 
-body_flu_to_frd = body_frd_to_flu
-
 
 def body_wrench_frd_to_flu(wrench: np.ndarray) -> np.ndarray:
     """A body [force, torque] or [linear, angular] 6-vector FRD <-> FLU; shape (..., 6)."""
@@ -84,16 +82,6 @@ def covariance_frd_to_flu(covariance: np.ndarray) -> np.ndarray:
     return _covariance_change(covariance, BODY_AXES, BODY_SIGNS)
 
 
-covariance_enu_to_ned = covariance_ned_to_enu
-covariance_flu_to_frd = covariance_frd_to_flu
-
-
-def variance_ned_to_enu(variance: np.ndarray) -> np.ndarray:
-    """Per-axis variances (or std) of [position, small rotation] NED/FRD <-> ENU/FLU; (..., 6)."""
-    return np.asarray(variance, dtype=float)[..., POSE_AXES]
-
-
-variance_enu_to_ned = variance_ned_to_enu
 
 _SQRT_HALF = math.sqrt(0.5)
 
