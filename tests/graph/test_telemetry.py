@@ -25,6 +25,7 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message
 from airship_msgs.msg import ActuatorCommand
 from airship_runtime.ros import ros_qos
+from airship_runtime.topology import topology
 from airship_sil.graph import Graph, graph_parameters, parameter_file
 from airship_sim.plant import Plant
 from airship_sim.scenario import load_scenario
@@ -52,9 +53,9 @@ class Vehicle:
         self.odometry = self.node.create_publisher(Odometry, contract.ODOM.name, ros_qos(contract.SENSOR_QOS))
         self.commands: list[tuple[float, ActuatorCommand]] = []
         self.diagnostics: list[tuple[float, object]] = []
-        self.node.create_subscription(ActuatorCommand, contract.ACTUATORS.name,
-                                      lambda m: self.commands.append((time.monotonic(), m)),
-                                      ros_qos(contract.LOCKSTEP_QOS))
+        self.command_subscription = self.node.create_subscription(
+            ActuatorCommand, contract.ACTUATORS.name,
+            lambda m: self.commands.append((time.monotonic(), m)), ros_qos(contract.LOCKSTEP_QOS))
         self.node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name,
                                       self._on_diagnostics, 50)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -119,9 +120,6 @@ class Vehicle:
         self.context.try_shutdown()
 
 
-@pytest.mark.xfail(reason='issue #8, open: with the new runtime the telemetry graph does not '
-                   'subscribe to odometry within the timeout (start-up under investigation)',
-                   strict=False)
 def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> None:
     domain_id = domain_ids()
     scenario = load_scenario('paper', duration_s=60.0)
@@ -133,8 +131,12 @@ def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> Non
     graph.start()
     vehicle = Vehicle(domain_id)
     try:
-        # observer and trajectory generator subscribe odometry once their outputs are matched
-        vehicle.wait(lambda: vehicle.odometry.get_subscription_count() >= 2, graph)
+        # the observer subscribes odometry once its outputs are matched (the trajectory
+        # generator answers the estimate of each accepted odometry, not the odometry)
+        readers = topology('telemetry').readers(contract.ODOM)
+        assert readers == 1
+        vehicle.wait(lambda: vehicle.odometry.get_subscription_count() >= readers
+                     and vehicle.command_subscription.get_publisher_count() >= 1, graph)
         vehicle.feed(2.0)
         answered = [m for _, m in vehicle.commands if stamp_ns(m.header.stamp) in set(vehicle.stamps)]
         assert len(answered) >= 0.8 * len(vehicle.stamps)          # best effort: most of them
