@@ -246,9 +246,10 @@ class NodeRuntime(Node):
             self._published_at.pop(stamp - 100 * self.step_function.period_ns, None)
         for topic, publisher in self._outputs:
             value = outputs.get(topic)
-            if value is not None:
-                publisher.publish(value if isinstance(value, bytes)
-                                  else self._codecs[topic].encode(stamp, value))
+            if value is None or publisher.get_subscription_count() == 0:
+                continue                      # nobody reads it now: not worth encoding
+            publisher.publish(value if isinstance(value, bytes)
+                              else self._codecs[topic].encode(stamp, value))
 
     def _watchdog(self) -> None:
         silent_s = time.monotonic() - self._last_step_wall

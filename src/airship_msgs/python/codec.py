@@ -323,7 +323,7 @@ class Layout:
         self.size = len(self.template)
         #: As serialised, and as received (the wire pads the length to a multiple of 4).
         self._sizes = (self.size, self.size + (-self.size % 4))
-        self._constants = [(0, 2), *writer.constants]
+        self._constants = [(slice(a, b), self.template[a:b]) for a, b in ((0, 2), *writer.constants)]
         names, formats, offsets = ['sec', 'nanosec'], ['<i4', '<u4'], [4, 8]
         first = writer.leaves[:2]
         if [leaf.dtype for leaf in first] != ['<i4', '<u4'] or first[0].offset != 4:
@@ -337,7 +337,11 @@ class Layout:
                                'itemsize': self.size})
         self._spec = {'names': names, 'formats': formats, 'offsets': offsets}
         self._buffer = bytearray(self.template)
-        self._record = np.frombuffer(self._buffer, self.dtype, count=1)[0]
+        #: Writable arrays over the message buffer, one per named field: write, then `pack`.
+        self.views = {name: np.frombuffer(self._buffer, form if isinstance(form, str) else form[0],
+                                          count=1 if isinstance(form, str) else form[1][0],
+                                          offset=offset)
+                      for name, form, offset in zip(names[2:], formats[2:], offsets[2:])}
         self._blocks = self._contiguous_blocks(names[2:], formats[2:], offsets[2:])
 
     @staticmethod
@@ -385,9 +389,8 @@ class Layout:
     def fits(self, data: bytes | memoryview) -> bool:
         """Whether `data` has this layout: the size, little-endian CDR, and the strings and
         sequence counts of the prototype (padding may differ)."""
-        template = self.template
-        return len(data) in self._sizes and all(data[a:b] == template[a:b]
-                                                for a, b in self._constants)
+        return len(data) in self._sizes and all(data[part] == expected
+                                                for part, expected in self._constants)
 
     def fields(self, data: bytes | memoryview) -> dict[str, Any]:
         """The named fields of one message as read-only arrays (scalars for scalar fields)
@@ -421,11 +424,8 @@ class Layout:
             {**self._spec, 'itemsize': itemsize})
         return np.frombuffer(b''.join(messages), dtype)
 
-    def encode(self, stamp_ns: int, values: dict[str, Any]) -> bytes:
-        """CDR bytes of the prototype with the stamp (ns) and `values` (field name -> array)."""
-        record = self._record
-        for name, value in values.items():
-            record[name] = value
+    def pack(self, stamp_ns: int) -> bytes:
+        """CDR bytes of the buffer behind `views`, stamped `stamp_ns` (ns)."""
         sec, nanosec = divmod(stamp_ns, NANOSECONDS)
         _STAMP.pack_into(self._buffer, 4, sec, nanosec)
         return bytes(self._buffer)

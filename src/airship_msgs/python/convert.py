@@ -18,10 +18,10 @@ import numpy as np
 
 from airship_msgs.codec import CodecError, Layout, decode_tree, encode_tree, message_class, stamp_ns
 from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME, Topic
-from airship_msgs.frames import (body_wrench_frd_to_flu, covariance_frd_to_flu,
-                                 dof_ned_to_enu, euler_ned_from_quaternion, odometry_from_rows,
-                                 odometry_to_fields, position_ned_to_enu,
-                                 quaternion_from_euler_ned, yaw_enu_from_ned)
+from airship_msgs.frames import (body_wrench_frd_to_flu, covariance_frd_to_flu, dof_ned_to_enu,
+                                 odometry_from_rows, position_ned_to_enu,
+                                 quaternion_from_euler_ned, reference_from_rows,
+                                 write_odometry_fields, yaw_enu_from_ned)
 
 Arrays = dict[str, Any]
 NANOSECONDS = 1_000_000_000
@@ -66,8 +66,9 @@ class MessageCodec:
         self.message_class = message_class(self.type_name)
         self.layout = Layout(self.message_class, self.fields, self.prototype())
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
-        """Message fields of one message from core arrays."""
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
+        """Write the message fields of one message from core arrays into `fields` (the
+        layout's views of its buffer)."""
         raise NotImplementedError
 
     def from_fields(self, fields: Any) -> Arrays:
@@ -76,7 +77,8 @@ class MessageCodec:
 
     def encode(self, stamp: int, arrays: Arrays) -> bytes:
         """CDR bytes stamped `stamp` (ns) from core arrays."""
-        return self.layout.encode(stamp, self.to_fields(arrays))
+        self.write(arrays, self.layout.views)
+        return self.layout.pack(stamp)
 
     def decode(self, data: bytes | memoryview) -> Arrays:
         """Core arrays of one message; CodecError (or Rejected) for bytes that must not pass."""
@@ -111,8 +113,8 @@ class ClockCodec(MessageCodec):
     def prototype(self) -> dict[str, Any]:
         return {}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
-        return {}
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
+        """The stamp is all."""
 
     def from_fields(self, fields: Any) -> Arrays:
         return {}
@@ -131,11 +133,10 @@ class OdometryCodec(MessageCodec):
     def prototype(self) -> dict[str, Any]:
         return {'header': {'frame_id': ODOM_FRAME}, 'child_frame_id': BASE_LINK_FRAME}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
-        fields = odometry_to_fields(np.asarray(arrays['eta'], dtype=float),
-                                    np.asarray(arrays['nu'], dtype=float),
-                                    _covariance(arrays, 12))
-        return dict(zip(self.fields, fields))
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
+        write_odometry_fields(np.asarray(arrays['eta'], dtype=float),
+                              np.asarray(arrays['nu'], dtype=float), _covariance(arrays, 12),
+                              *(fields[name] for name in self.fields))
 
     def from_fields(self, fields: Any) -> Arrays:
         single = np.ndim(fields['position']) == 1
@@ -168,10 +169,9 @@ class LumpedUncertaintyCodec(MessageCodec):
     type_name = 'airship_msgs/msg/LumpedUncertainty'
     fields = {'wrench': 'wrench', 'covariance': 'covariance'}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
-        d = arrays['lumped_uncertainty']
-        covariance = covariance_frd_to_flu(_covariance(arrays, 6))
-        return {'wrench': body_wrench_frd_to_flu(d), 'covariance': covariance.ravel()}
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
+        fields['wrench'][:] = body_wrench_frd_to_flu(arrays['lumped_uncertainty'])
+        fields['covariance'][:] = covariance_frd_to_flu(_covariance(arrays, 6)).ravel()
 
     def from_fields(self, fields: Any) -> Arrays:
         wrench = fields['wrench']           # FLU <-> FRD flips signs only: same variances
@@ -185,8 +185,8 @@ class WrenchCodec(MessageCodec):
     type_name = 'geometry_msgs/msg/WrenchStamped'
     fields = {'wrench': 'wrench'}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
-        return {'wrench': body_wrench_frd_to_flu(arrays['wrench'])}
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
+        fields['wrench'][:] = body_wrench_frd_to_flu(arrays['wrench'])
 
     def from_fields(self, fields: Any) -> Arrays:
         return {'wrench': body_wrench_frd_to_flu(fields['wrench'])}
@@ -199,8 +199,8 @@ class ActuatorCodec(MessageCodec):
     type_name = 'airship_msgs/msg/ActuatorCommand'
     fields = {'u': ('thrust', 'tail_thrust')}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
-        return {'u': arrays['u']}
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
+        fields['u'][:] = arrays['u']
 
     def from_fields(self, fields: Any) -> Arrays:
         return {'u': np.array(fields['u'], dtype=float)}
@@ -221,13 +221,14 @@ class ControllerStateCodec(MessageCodec):
     def prototype(self) -> dict[str, Any]:
         return {'header': {'frame_id': ODOM_FRAME}, 'controller': self.kind}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
         eta_d = arrays['eta_d']
-        return {'sliding_surface': dof_ned_to_enu(arrays['sliding_surface']),
-                'tracking_error': dof_ned_to_enu(arrays['tracking_error']),
-                'desired_pose': np.concatenate([position_ned_to_enu(eta_d[:3]),
-                                                [eta_d[3], -eta_d[4], yaw_enu_from_ned(eta_d[5])]]),
-                'saturated': arrays['saturated']}
+        fields['sliding_surface'][:] = dof_ned_to_enu(arrays['sliding_surface'])
+        fields['tracking_error'][:] = dof_ned_to_enu(arrays['tracking_error'])
+        pose = fields['desired_pose']
+        pose[:3] = position_ned_to_enu(eta_d[:3])
+        pose[3], pose[4], pose[5] = eta_d[3], -eta_d[4], yaw_enu_from_ned(eta_d[5])
+        fields['saturated'][:] = arrays['saturated']
 
     def from_fields(self, fields: Any) -> Arrays:
         pose = np.asarray(fields['desired_pose'], dtype=float)
@@ -252,19 +253,18 @@ class ReferenceCodec(MessageCodec):
         return {'header': {'frame_id': ODOM_FRAME}, 'joint_names': [BASE_LINK_FRAME],
                 'points': [point]}
 
-    def to_fields(self, arrays: Arrays) -> Arrays:
+    def write(self, arrays: Arrays, fields: Arrays) -> None:
         eta = arrays['eta']
-        return {'translation': position_ned_to_enu(eta[:3]),
-                'rotation': quaternion_from_euler_ned(eta[3], eta[4], eta[5]),
-                'velocity': dof_ned_to_enu(arrays['eta_dot']),
-                'acceleration': dof_ned_to_enu(arrays['eta_ddot'])}
+        fields['translation'][:] = position_ned_to_enu(eta[:3])
+        fields['rotation'][:] = quaternion_from_euler_ned(eta[3], eta[4], eta[5])
+        fields['velocity'][:] = dof_ned_to_enu(arrays['eta_dot'])
+        fields['acceleration'][:] = dof_ned_to_enu(arrays['eta_ddot'])
 
     def from_fields(self, fields: Any) -> Arrays:
-        eta = np.concatenate([position_ned_to_enu(fields['translation']),
-                              euler_ned_from_quaternion(fields['rotation'])], axis=-1)
-        # earth-frame rates of [position, roll, pitch, yaw] change like a per-DOF vector
-        return {'eta': eta, 'eta_dot': dof_ned_to_enu(fields['velocity']),
-                'eta_ddot': dof_ned_to_enu(fields['acceleration'])}
+        names = ('translation', 'rotation', 'velocity', 'acceleration')
+        single = np.ndim(fields['translation']) == 1
+        rows = reference_from_rows(*(fields[name][None] if single else fields[name] for name in names))
+        return dict(zip(('eta', 'eta_dot', 'eta_ddot'), (row[0] for row in rows) if single else rows))
 
 
 #: Message type -> codec class (ControllerState takes the controller kind).

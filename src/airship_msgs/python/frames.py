@@ -182,19 +182,36 @@ def _covariance_row(covariance: np.ndarray, offset: int, axes: np.ndarray, signs
 
 
 @njit(cache=True)
-def odometry_to_fields(eta: np.ndarray, nu: np.ndarray, covariance: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                  np.ndarray]:
-    """nav_msgs/Odometry fields (ENU position, xyzw quaternion, pose covariance (36), FLU linear
-    and angular twist, twist covariance (36)) of one state: eta (6, NED), nu (6, FRD) and the
-    12x12 covariance of [eta, nu] (its two diagonal 6x6 blocks travel)."""
-    position, linear, angular = np.empty(3), np.empty(3), np.empty(3)
+def write_odometry_fields(eta: np.ndarray, nu: np.ndarray, covariance: np.ndarray,
+                          position: np.ndarray, orientation: np.ndarray,
+                          pose_covariance: np.ndarray, linear: np.ndarray, angular: np.ndarray,
+                          twist_covariance: np.ndarray) -> None:
+    """Write nav_msgs/Odometry fields (ENU position, xyzw quaternion, pose covariance (36), FLU
+    linear and angular twist, twist covariance (36)) of one state into the given arrays: eta
+    (6, NED), nu (6, FRD) and the 12x12 covariance of [eta, nu] (its two diagonal 6x6 blocks
+    travel)."""
     for j in range(3):
         position[j] = NED_ENU_SIGNS[j] * eta[NED_ENU_AXES[j]]
         linear[j] = FRD_FLU_SIGNS[j] * nu[j]
         angular[j] = FRD_FLU_SIGNS[j] * nu[3 + j]
-    pose_covariance, twist_covariance = np.empty(36), np.empty(36)
     _covariance_row(covariance, 0, POSE_AXES, POSE_SIGNS, pose_covariance)
     _covariance_row(covariance, 6, BODY_AXES, BODY_SIGNS, twist_covariance)
-    orientation = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
-    return position, orientation, pose_covariance, linear, angular, twist_covariance
+    orientation[:] = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
+
+
+@njit(cache=True)
+def reference_from_rows(translation: np.ndarray, rotation: np.ndarray, velocity: np.ndarray,
+                        acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(eta_d, eta_dot_d, eta_ddot_d), NED, per row, from a reference point's ENU translation
+    (n, 3), xyzw rotation (n, 4) and earth-frame rates of [position, roll, pitch, yaw] in ENU/FLU
+    signs (n, 6) x 2."""
+    n = translation.shape[0]
+    eta, eta_dot, eta_ddot = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    eta[:, 3:] = euler_ned_from_quaternions(rotation)
+    for i in range(n):
+        for j in range(3):
+            eta[i, j] = NED_ENU_SIGNS[j] * translation[i, NED_ENU_AXES[j]]
+        for j in range(6):
+            eta_dot[i, j] = DOF_SIGNS[j] * velocity[i, DOF_AXES[j]]
+            eta_ddot[i, j] = DOF_SIGNS[j] * acceleration[i, DOF_AXES[j]]
+    return eta, eta_dot, eta_ddot
