@@ -1,5 +1,6 @@
-"""Lockstep steps per second of the node graph, against a ring of the same topology whose nodes
-do no computation, all measured in one run; then the real-time mode over 60 s.
+"""Lockstep steps per second of the node graph, against the null ring (the same runtime and
+topology with identity steps), all measured in one run; then the real-time mode over 60 s, four
+processes and the recorder.
 
 Figures go to benchmarks/results/graph.json. `python benchmarks/bench_graph.py [--steps N]`.
 """
@@ -77,8 +78,12 @@ def main() -> None:
         rates[name], _ = graph_run(root / name, args.steps, compose=compose, record=record,
                                    realtime=False, domain_id=domain)
     figures['multi_process_over_null_ring'] = rates['graph_multi_process'] / rates['null_ring_multi_process']
-    figures['composed_real_time_factor'] = rates['graph_composed'] * 0.002
-    figures['targets'] = {'multi_process_over_null_ring': '>= 0.8', 'composed_real_time_factor': '>= 3'}
+    figures['real_time_factor'] = {name: rate * 0.002 for name, rate in rates.items()}
+    figures['targets'] = {  # issue 8
+        'multi_process_over_null_ring': '>= 0.70',
+        'real_time_factor': {'graph_multi_process': '>= 2.0', 'graph_multi_process_recorded': '>= 1.5',
+                             'graph_composed_recorded': '>= 5.0'},
+        'realtime': {'missed_deadline_fraction': '<= 0.01', 'command_latency_ms': {'p50': '<= 1', 'p99': '<= 5'}}}
     _, bag = graph_run(root / 'realtime', round(args.realtime_s / 0.002), compose=False, record=True,
                        realtime=True, domain_id=domain)
     log = read_run(bag, {})

@@ -99,7 +99,7 @@ def topology(source: Source = 'simulator', *, recorded: bool = False,
     commands = (Input(contract.ACTUATORS, 'previous', loop_qos),)
     sources = {
         'simulator': (NodeSpec('simulator', commands, (
-            contract.CLOCK, contract.ODOM, contract.TRUTH_ODOM,
+            contract.ODOM, contract.CLOCK, contract.TRUTH_ODOM,
             contract.TRUTH_LUMPED_UNCERTAINTY, contract.APPLIED)),),
         'replay': (NodeSpec('replay', commands, (contract.CLOCK, contract.ODOM)),),
         'telemetry': (),
