@@ -14,11 +14,11 @@ from pathlib import Path
 from results_file import write_results
 
 from airship_controller.trajectory import make_trajectory
+from airship_model.scenario import load_scenario
 from airship_sil.bag import read_run, write_run_bag
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
 from airship_sil.report import write_figures
-from airship_sim.scenario import load_scenario
 
 
 def main() -> None:

@@ -8,15 +8,14 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
 from results_file import write_results
 
 from airship_controller.smc import SlidingModeController, load_controller_config
 from airship_controller.trajectory import make_trajectory
 from airship_estimator.ukf import LumpedUncertaintyObserver, load_observer_config
+from airship_model.scenario import load_scenario
 from airship_sil.loop import run_scenario
 from airship_sim.plant import Plant
-from airship_sim.scenario import load_scenario
 
 STAGES = ('odometry_and_reference', 'observer', 'controller', 'true_lumped_uncertainty', 'plant')
 

@@ -19,9 +19,9 @@ from results_file import write_results
 
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
+from airship_model.scenario import load_scenario
 from airship_sil.bag import read_run
 from airship_sil.graph import Graph, graph_environment, graph_parameters, parameter_file
-from airship_sim.scenario import load_scenario
 
 RING = Path(__file__).with_name('null_ring.py')
 DOMAIN_BASE = 180 + os.getpid() % 10 * 4

@@ -8,13 +8,11 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
 from results_file import write_results
 
 from airship_estimator.ukf import LumpedUncertaintyObserver, load_observer_config
+from airship_model.scenario import load_scenario
 from airship_sim.plant import Plant
-from airship_sim.scenario import load_scenario
-
 
 
 def odometry(steps: int) -> list[tuple[float, np.ndarray, np.ndarray]]:

@@ -8,13 +8,11 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-
 from results_file import write_results
 
-from airship_sim import model
+from airship_model import model
+from airship_model.scenario import load_scenario
 from airship_sim.plant import Plant
-from airship_sim.scenario import load_scenario
-
 
 
 def best_of(repeats: int, run: Callable[[], None]) -> float:

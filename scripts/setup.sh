@@ -33,9 +33,9 @@ if [ "$(cat .venv/.numba-sources 2>/dev/null)" != "$sources" ]; then
 fi
 # Compile the jitted model, observer and controller once now (about 30 s after a change), so
 # that the graph's nodes, which all start at once, load them from the cache instead.
-if ! ls src/airship_sim/__pycache__/*.nbi >/dev/null 2>&1; then
+if ! ls src/airship_model/__pycache__/*.nbi >/dev/null 2>&1; then
     echo "compiling the model (numba, once)"
     .venv/bin/python -c "from airship_sil.loop import run_scenario
-from airship_sim.scenario import load_scenario
+from airship_model.scenario import load_scenario
 run_scenario(load_scenario('paper', duration_s=0.01), 'usmc')"
 fi

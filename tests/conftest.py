@@ -9,8 +9,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from airship_sim import model
-from airship_sim.vehicle import Vehicle, load_vehicle
+from airship_model import model
+from airship_model.vehicle import Vehicle, load_vehicle
 
 
 @pytest.fixture(scope='session')

@@ -15,9 +15,9 @@ import numpy as np
 
 from airship_controller.smc import ControllerConfig, SlidingModeController, load_controller_config
 from airship_controller.trajectory import Reference
+from airship_model.vehicle import Vehicle, load_vehicle
 from airship_msgs import contract
 from airship_runtime.step import Arrays
-from airship_sim.vehicle import Vehicle, load_vehicle
 
 #: The watchdog's command: thrust off, surfaces neutral.
 SAFE_COMMAND = np.zeros(6)

@@ -28,12 +28,15 @@ from numba import njit
 from pydantic import Field
 from pydantic.dataclasses import dataclass as file_dataclass
 
-from airship_controller.allocation import (actuators_from_virtual, allocate_virtual,
-                                           control_effectiveness)
+from airship_controller.allocation import (
+    actuators_from_virtual,
+    allocate_virtual,
+    control_effectiveness,
+)
 from airship_controller.trajectory import Reference
-from airship_sim import model
-from airship_sim.config import FILE_CONFIG, Real, load_ros_parameters
-from airship_sim.vehicle import Vehicle
+from airship_model import model
+from airship_model.config import FILE_CONFIG, Real, load_ros_parameters
+from airship_model.vehicle import Vehicle
 
 PositiveVector = tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
                        Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from airship_sim.scenario import Circle, FigureEight, RoundedSquare, Trajectory, Waypoints
+from airship_model.scenario import Circle, FigureEight, RoundedSquare, Trajectory, Waypoints
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(24)
 

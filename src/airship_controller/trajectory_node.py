@@ -11,9 +11,9 @@ from __future__ import annotations
 from typing import Any
 
 from airship_controller.trajectory import make_trajectory
+from airship_model.scenario import Trajectory, load_scenario
 from airship_msgs import contract
 from airship_runtime.step import Arrays
-from airship_sim.scenario import Trajectory, load_scenario
 
 
 class TrajectoryStep:

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from airship_estimator.ukf import LumpedUncertaintyObserver, ObserverConfig, load_observer_config
+from airship_model.vehicle import Vehicle, load_vehicle
 from airship_msgs import contract
 from airship_runtime.step import Arrays
-from airship_sim.vehicle import Vehicle, load_vehicle
 
 
 class ObserverStep:

@@ -30,9 +30,9 @@ from numba import njit
 from pydantic import Field
 from pydantic.dataclasses import dataclass as file_dataclass
 
-from airship_sim import model
-from airship_sim.config import FILE_CONFIG, NonNegative, Real, load_ros_parameters
-from airship_sim.vehicle import Vehicle
+from airship_model import model
+from airship_model.config import FILE_CONFIG, NonNegative, Real, load_ros_parameters
+from airship_model.vehicle import Vehicle
 
 STATE_SIZE = 18
 MEASUREMENT_SIZE = 12

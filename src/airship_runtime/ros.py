@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from airship_msgs.codec import CodecError, message_class, stamp_ns
+from airship_msgs.contract import Qos
 from rclpy.duration import Duration
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
@@ -25,8 +27,6 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from airship_msgs import contract, convert
-from airship_msgs.codec import CodecError, message_class, stamp_ns
-from airship_msgs.contract import Qos
 from airship_runtime.join import Joiner
 from airship_runtime.step import ConfigError, Step
 from airship_runtime.topology import SOURCES, Topology, topology

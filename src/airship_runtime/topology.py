@@ -11,8 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from airship_msgs import contract
 from airship_msgs.contract import Qos, Topic
+
+from airship_msgs import contract
 
 Join = Literal['same', 'previous']
 Source = Literal['simulator', 'replay', 'telemetry']

@@ -12,14 +12,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from airship_controller.trajectory import make_trajectory
+from airship_model.config import ConfigError
+from airship_model.scenario import Scenario, load_scenario
 from airship_sil.bag import BagError, bag_metadata, read_run
 from airship_sil.loop import RunLog
 from airship_sil.metrics import metrics_document
 from airship_sil.recover import recover
 from airship_sil.report import write_figures, write_report
 from airship_sil.rundir import write_metrics
-from airship_sim.config import ConfigError
-from airship_sim.scenario import Scenario, load_scenario
 
 
 @dataclass

@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 import yaml
+from airship_msgs.codec import CodecError, decode_tree, message_class, stamp_ns
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from airship_msgs import contract, convert
-from airship_msgs.codec import CodecError, decode_tree, message_class, stamp_ns
 from airship_sil.loop import SIGNALS, SOURCES_OF_SIGNALS, RunLog, wrap_pose_angles
 
 #: Where the interface package installs its .msg files (under the environment's prefix).

@@ -9,7 +9,6 @@ import signal
 import sys
 import time
 from collections.abc import Sequence
-
 from pathlib import Path
 
 import numpy as np
@@ -18,17 +17,17 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from airship_controller.smc import load_controller_config
-from airship_estimator.ukf import load_observer_config
 from airship_controller.trajectory import make_trajectory
+from airship_estimator.ukf import load_observer_config
+from airship_model.config import ConfigError
+from airship_model.scenario import Scenario, load_scenario
 from airship_msgs import contract
 from airship_sil.analysis import analyse, write_analysis
 from airship_sil.bag import BagError
 from airship_sil.graph import GraphError
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.rundir import default_run_directory, write_run_record
-from airship_sim.config import ConfigError
 from airship_sim.plant import Plant, PlantDivergedError
-from airship_sim.scenario import Scenario, load_scenario
 
 REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}

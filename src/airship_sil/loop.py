@@ -21,11 +21,11 @@ from airship_controller.trajectory import TrajectoryGenerator
 from airship_controller.trajectory_node import TrajectoryStep
 from airship_estimator.node import ObserverStep
 from airship_estimator.ukf import ObserverConfig, load_observer_config
+from airship_model.scenario import Scenario
 from airship_runtime.inprocess import run_in_process
 from airship_runtime.step import Step
 from airship_runtime.topology import topology
 from airship_sim.node import SimulatorStep
-from airship_sim.scenario import Scenario
 
 #: Logged signals and their widths; all in the cores' frames and SI units.
 SIGNALS = {

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from airship_model.scenario import Scenario
+from airship_model.vehicle import ACTUATOR_NAMES, Vehicle
 from airship_sil.loop import RunLog
-from airship_sim.scenario import Scenario
-from airship_sim.vehicle import ACTUATOR_NAMES, Vehicle
 
 INITIAL_WINDOW_S = (0.0, 30.0)
 SETTLING_S = 2.0

@@ -17,12 +17,12 @@ import sys
 import time
 from pathlib import Path
 
+from airship_msgs.codec import CodecError, message_class, stamp_ns
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import Executor
 from rclpy.node import Node
 
 from airship_msgs import contract
-from airship_msgs.codec import CodecError, message_class, stamp_ns
 from airship_runtime.ros import Diagnostics, node_parameters, ros_qos, run
 from airship_runtime.step import ConfigError
 from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter

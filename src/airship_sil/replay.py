@@ -12,10 +12,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from airship_msgs.codec import stamp_ns
 from rosbags.rosbag2 import Reader
 
 from airship_msgs import contract, convert
-from airship_msgs.codec import stamp_ns
 from airship_runtime.step import ConfigError
 
 
@@ -43,7 +43,7 @@ def recorded_commands(bag: Path, namespace: str = contract.NAMESPACE) -> dict[in
 def compare_commands(recorded: Path, replayed: Path) -> dict[str, object]:
     """Steps compared, whether the replayed commands are byte-identical to the recorded ones,
     and the largest difference per actuator (N, rad)."""
-    from airship_sim.vehicle import ACTUATOR_NAMES
+    from airship_model.vehicle import ACTUATOR_NAMES
 
     before, after = recorded_commands(recorded), recorded_commands(replayed)
     common = sorted(set(before) & set(after))

@@ -19,10 +19,10 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from airship_model.scenario import Scenario  # noqa: E402
+from airship_model.vehicle import ACTUATOR_NAMES, Vehicle  # noqa: E402
 from airship_sil.loop import RunLog  # noqa: E402
 from airship_sil.metrics import tracking_errors  # noqa: E402
-from airship_sim.scenario import Scenario  # noqa: E402
-from airship_sim.vehicle import ACTUATOR_NAMES, Vehicle  # noqa: E402
 
 COLOURS = {'smc': 'tab:red', 'usmc': 'tab:blue'}
 AXES_D = ('X (N)', 'Y (N)', 'Z (N)', 'K (N m)', 'M (N m)', 'N (N m)')

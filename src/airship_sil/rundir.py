@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from airship_sim.scenario import Scenario
+from airship_model.scenario import Scenario
 
 
 def project_revision() -> str:

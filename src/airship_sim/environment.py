@@ -13,10 +13,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import cont2discrete, tf2ss
 
-from airship_sim import model
-from airship_sim.scenario import (AerodynamicScaling, CgShift, MeasurementNoise, NavigationNoise,
-                                  Scenario, Turbulence, Wind)
-from airship_sim.vehicle import Vehicle
+from airship_model import model
+from airship_model.scenario import (
+    AerodynamicScaling,
+    CgShift,
+    MeasurementNoise,
+    NavigationNoise,
+    Scenario,
+    Turbulence,
+    Wind,
+)
+from airship_model.vehicle import Vehicle
 
 
 def raised_cosine_window(t: float, start_s: float, end_s: float, ramp_s: float) -> float:

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from airship_model.scenario import Scenario, load_scenario
 from airship_msgs import contract
 from airship_runtime.step import Arrays
 from airship_sim.plant import Plant
-from airship_sim.scenario import Scenario, load_scenario
 
 
 class SimulatorStep:

@@ -7,11 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from airship_sim import model
+from airship_model import model
+from airship_model.scenario import Scenario
+from airship_model.vehicle import Vehicle
 from airship_sim.environment import Environment
-from airship_sim.scenario import Scenario
 from airship_sim.trim import level_flight_trim
-from airship_sim.vehicle import Vehicle
 
 #: The plant stops before the Euler kinematics become singular, rad.
 MAX_PITCH_RAD = math.radians(80.0)

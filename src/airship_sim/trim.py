@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import fsolve
 
-from airship_sim import model
+from airship_model import model
 
 #: Below this airspeed the surfaces have no authority: trim is rest with zero input, m/s.
 HOVER_SPEED_M_S = 0.1

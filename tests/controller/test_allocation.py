@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from airship_controller.allocation import (actuators_from_virtual, allocate_virtual,
-                                           control_effectiveness, produced_wrench)
+from airship_controller.allocation import (
+    actuators_from_virtual,
+    allocate_virtual,
+    control_effectiveness,
+    produced_wrench,
+)
 from airship_controller.smc import SlidingModeController, load_controller_config
-from airship_sim.vehicle import Vehicle
+from airship_model.vehicle import Vehicle
 
 
 def allocator(vehicle: Vehicle) -> SlidingModeController:

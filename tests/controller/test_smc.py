@@ -7,7 +7,7 @@ import pytest
 
 from airship_controller.smc import SlidingModeController, load_controller_config
 from airship_controller.trajectory import Reference
-from airship_sim.vehicle import Vehicle
+from airship_model.vehicle import Vehicle
 
 
 def state_and_reference(seed: int) -> tuple[np.ndarray, np.ndarray, Reference]:

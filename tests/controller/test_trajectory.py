@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from airship_controller.trajectory import TrajectoryGenerator, make_trajectory
-from airship_sim.scenario import Circle, FigureEight, RoundedSquare, Waypoints
+from airship_model.scenario import Circle, FigureEight, RoundedSquare, Waypoints
 
 SQUARE = RoundedSquare(kind='rounded_square', side_m=180.0, corner_radius_m=25.0, altitude_m=50.0,
                        speed_m_s=5.0)

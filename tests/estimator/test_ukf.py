@@ -5,12 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from airship_estimator.ukf import (LumpedUncertaintyObserver, load_observer_config,
-                                   observer_transition)
+from airship_estimator.ukf import (
+    LumpedUncertaintyObserver,
+    load_observer_config,
+    observer_transition,
+)
+from airship_model.scenario import load_scenario
+from airship_model.vehicle import Vehicle
 from airship_sim.plant import Plant
-from airship_sim.scenario import load_scenario
 from airship_sim.trim import level_flight_trim
-from airship_sim.vehicle import Vehicle
 
 STEP = 0.002
 

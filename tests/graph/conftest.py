@@ -9,8 +9,8 @@ import pytest
 
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
+from airship_model.scenario import load_scenario
 from airship_sil.graph import Graph, graph_parameters, parameter_file
-from airship_sim.scenario import load_scenario
 
 GUST = Path(__file__).with_name('gust.yaml')
 

@@ -12,23 +12,22 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-import pytest
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
 
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
+from airship_model.scenario import load_scenario
 from airship_msgs import contract, convert
-from builtin_interfaces.msg import Time
-from rclpy.serialization import deserialize_message
 from airship_msgs.msg import ActuatorCommand
 from airship_runtime.ros import ros_qos
 from airship_runtime.topology import topology
 from airship_sil.graph import Graph, graph_parameters, parameter_file
 from airship_sim.plant import Plant
-from airship_sim.scenario import load_scenario
 
 WATCHDOG_S = 0.3
 

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
+from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_sil.bag import write_run_bag
 from airship_sil.cli import main
 from airship_sil.loop import run_scenario
-from airship_sim.scenario import load_scenario
 
 DURATION_S = 0.4
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import yaml
 from rosbags.rosbag2 import Reader
 
+from airship_model.scenario import load_scenario
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
-from airship_sim.scenario import load_scenario
 
 
 def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> None:

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from airship_model.scenario import load_scenario
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import tracking_errors
-from airship_sim.scenario import load_scenario
 
 CASES = {
     'figure eight in turbulent wind from the east': {

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from airship_model.scenario import load_scenario
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
-from airship_sim.scenario import load_scenario
 
 
 @pytest.fixture(scope='module')

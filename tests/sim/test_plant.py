@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from airship_model.scenario import load_scenario
 from airship_sim.environment import raised_cosine_window
 from airship_sim.plant import Plant
-from airship_sim.scenario import load_scenario
 
 
 def test_raised_cosine_window_rises_holds_and_falls() -> None:

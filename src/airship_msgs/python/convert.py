@@ -15,13 +15,19 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-
-from airship_msgs.codec import CodecError, Layout, decode_tree, encode_tree, message_class, stamp_ns
+from airship_msgs.codec import CodecError, Layout, decode_tree, encode_tree, message_class
 from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME, Topic
-from airship_msgs.frames import (body_wrench_frd_to_flu, covariance_frd_to_flu, dof_ned_to_enu,
-                                 odometry_from_rows, position_ned_to_enu,
-                                 quaternion_from_euler_ned, reference_from_rows,
-                                 write_odometry_fields, yaw_enu_from_ned)
+from airship_msgs.frames import (
+    body_wrench_frd_to_flu,
+    covariance_frd_to_flu,
+    dof_ned_to_enu,
+    odometry_from_rows,
+    position_ned_to_enu,
+    quaternion_from_euler_ned,
+    reference_from_rows,
+    write_odometry_fields,
+    yaw_enu_from_ned,
+)
 
 Arrays = dict[str, Any]
 NANOSECONDS = 1_000_000_000

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from airship_sim import model
+from airship_model import model
+from airship_model.vehicle import Vehicle
 from airship_sim.trim import level_flight_trim
-from airship_sim.vehicle import Vehicle
 
 
 def simulate(params: np.void, x0: np.ndarray, command: np.ndarray, duration_s: float,

@@ -14,10 +14,17 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 from pydantic.dataclasses import dataclass
 
-from airship_sim.config import (FILE_CONFIG, ConfigError, NonNegative, Real,
-                                packaged_or_path, read_yaml, validate)
-from airship_sim.model import AERO_COEFFICIENTS
-from airship_sim.vehicle import Vehicle, load_vehicle
+from airship_model.config import (
+    FILE_CONFIG,
+    ConfigError,
+    NonNegative,
+    Real,
+    packaged_or_path,
+    read_yaml,
+    validate,
+)
+from airship_model.model import AERO_COEFFICIENTS
+from airship_model.vehicle import Vehicle, load_vehicle
 
 Heading = Annotated[Real, Field(ge=-360.0, le=360.0)]
 Speed = Annotated[Real, Field(gt=0, le=15.0)]
@@ -251,7 +258,7 @@ def _anchor_paths(data: Any, folder: Path) -> Any:
 def load_scenario(name_or_path: str | Path = 'paper', **overrides: Any) -> Scenario:
     """Load a packaged scenario by name or a scenario file by path; `overrides` replace top-level
     fields (e.g. `duration_s`, `seed`) and are validated like the file."""
-    path = packaged_or_path(name_or_path, 'airship_sim', 'scenarios')
+    path = packaged_or_path(name_or_path, 'airship_model', 'scenarios')
     data = _anchor_paths(read_yaml(path), path.parent)
     if isinstance(data, dict):
         data.update(overrides)

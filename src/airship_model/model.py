@@ -21,7 +21,7 @@ from collections.abc import Mapping
 import numpy as np
 from numba import njit
 
-from airship_sim.vehicle import Vehicle
+from airship_model.vehicle import Vehicle
 
 #: Plant state x = [eta (6), nu (6), applied actuators (6)].
 STATE_SIZE = 18

@@ -14,9 +14,15 @@ import numpy as np
 from pydantic import Field
 from pydantic.dataclasses import dataclass
 
-from airship_sim.config import (FILE_CONFIG, ConfigError, NonNegative, Positive, Real, load,
-                                packaged_or_path)
-
+from airship_model.config import (
+    FILE_CONFIG,
+    ConfigError,
+    NonNegative,
+    Positive,
+    Real,
+    load,
+    packaged_or_path,
+)
 
 #: Actuator order of every actuator vector u: thrust N, tilt rad, elevators rad, rudder rad, tail N.
 ACTUATOR_NAMES = ('thrust', 'tilt', 'elevator_left', 'elevator_right', 'rudder', 'tail_thrust')
@@ -121,7 +127,7 @@ class Vehicle:
     def __post_init__(self) -> None:
         if max(abs(c) for c in self.r_G) >= self.L / 2:
             raise ValueError(f'r_G {list(self.r_G)} m lies outside the hull (|r_G| < L/2 = {self.L / 2})')
-        from airship_sim.model import mass_matrix  # noqa: PLC0415 (model imports this module)
+        from airship_model.model import mass_matrix  # noqa: PLC0415 (model imports this module)
 
         eigenvalues = np.linalg.eigvalsh(mass_matrix(self))
         if eigenvalues[0] <= 0:
@@ -158,7 +164,7 @@ class Vehicle:
 
 def load_vehicle(name_or_path: str | Path = 'default') -> Vehicle:
     """Load a packaged vehicle by name or a vehicle YAML file by path."""
-    path = packaged_or_path(name_or_path, 'airship_sim', 'vehicles')
+    path = packaged_or_path(name_or_path, 'airship_model', 'vehicles')
     return load(Vehicle, path)
 
 

@@ -6,16 +6,17 @@ what is allowed, so that a command-line user never sees a traceback.
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
-import dataclasses
-import typing
-
 import yaml
 from pydantic import ConfigDict, Field, Strict, TypeAdapter, ValidationError
+
+from airship_runtime.step import ConfigError  # one error class for every file and parameter
 
 T = TypeVar('T')
 
@@ -25,9 +26,6 @@ FILE_CONFIG = ConfigDict(extra='forbid')
 Real = typing.Annotated[float, Strict()]
 Positive = typing.Annotated[Real, Field(gt=0)]
 NonNegative = typing.Annotated[Real, Field(ge=0)]
-
-
-from airship_runtime.step import ConfigError  # noqa: E402  (one error class for every file)
 
 
 def read_yaml(path: Path) -> Any:

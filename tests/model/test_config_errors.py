@@ -13,13 +13,13 @@ from typing import Any
 import pytest
 import yaml
 
-from airship_sim.config import ConfigError
-from airship_sim.scenario import load_scenario
-from airship_sim.vehicle import load_vehicle
+from airship_model.config import ConfigError
+from airship_model.scenario import load_scenario
+from airship_model.vehicle import load_vehicle
 
 
 def packaged(folder: str, name: str) -> dict[str, Any]:
-    text = resources.files('airship_sim').joinpath(folder, f'{name}.yaml').read_text()
+    text = resources.files('airship_model').joinpath(folder, f'{name}.yaml').read_text()
     return yaml.safe_load(text)
 
 
