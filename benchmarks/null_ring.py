@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -62,12 +62,12 @@ def node(name: str, steps: int) -> NodeRuntime:
     return NodeRuntime(name, make)
 
 
-def main() -> int:
+def main() -> NoReturn:
     role, steps = sys.argv[1], int(sys.argv[2])
     names = (['observer', 'controller', 'trajectory_generator', 'simulator'] if role == 'composed'
              else [role])
-    return run(lambda: [node(name, steps) for name in names], sys.argv)
+    run(lambda: [node(name, steps) for name in names], sys.argv)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    main()

@@ -9,7 +9,7 @@ params/controller.yaml), `vehicle` and the graph parameters of the runtime.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -66,12 +66,12 @@ class ControllerStep:
                 'saturated_fraction': f'{self._saturated_steps / max(self._steps, 1):.3f}'}
 
 
-def main() -> int:
+def main() -> NoReturn:
     """Console entry: `python -m airship_controller.node --ros-args --params-file FILE`."""
     from airship_runtime.ros import main as run_node
 
-    return run_node('controller', ControllerStep.from_parameters)
+    run_node('controller', ControllerStep.from_parameters)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

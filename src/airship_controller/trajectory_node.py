@@ -8,7 +8,7 @@ parameters of the runtime.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NoReturn
 
 from airship_controller.trajectory import make_trajectory
 from airship_model.scenario import Trajectory, load_scenario
@@ -38,12 +38,12 @@ class TrajectoryStep:
         return {}
 
 
-def main() -> int:
+def main() -> NoReturn:
     """Console entry: `python -m airship_controller.trajectory_node --ros-args ...`."""
     from airship_runtime.ros import main as run_node
 
-    return run_node('trajectory_generator', TrajectoryStep.from_parameters)
+    run_node('trajectory_generator', TrajectoryStep.from_parameters)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

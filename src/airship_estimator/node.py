@@ -11,7 +11,7 @@ parameters of the runtime.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -58,12 +58,12 @@ class ObserverStep:
         return {'innovation_nis': f'{self._nis:.2f}', 'covariance_resets': self._resets}
 
 
-def main() -> int:
+def main() -> NoReturn:
     """Console entry: `python -m airship_estimator.node --ros-args --params-file FILE`."""
     from airship_runtime.ros import main as run_node
 
-    return run_node('observer', ObserverStep.from_parameters)
+    run_node('observer', ObserverStep.from_parameters)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

@@ -17,6 +17,10 @@ from typing import Any
 from airship_runtime.topology import NodeSpec
 
 Arrays = dict[str, Any]
+#: A lockstep node that has waited this long (s of wall time) for the rest of a step reports
+#: what it waits for and from whom (`waiting_for`, `waiting_s`) on /diagnostics, every
+#: STALL_REPORT_S / 2, so that the runner can name the node that stalls the graph.
+STALL_REPORT_S = 1.0
 
 
 @dataclass
@@ -59,6 +63,20 @@ class Joiner:
     def answered(self) -> bool:
         """Whether every `previous` input of the last step is in (real time: a met deadline)."""
         return all(self.last_stamp in self._held[name] for name in self._previous)
+
+    def waiting_for(self) -> tuple[str, ...]:
+        """Lockstep: the inputs (topics) that the next step lacks once part of it is in (a source:
+        its `previous` inputs); () when nothing of a next step has arrived, or newest wins."""
+        if self.newest_wins or (self.last_stamp is None and self.spec.is_source):
+            return ()
+        missing_previous = tuple(name for name in self._previous
+                                 if self.last_stamp is not None and self.last_stamp not in self._held[name])
+        if self.spec.is_source:
+            return missing_previous
+        if not self._pending:
+            return ()
+        got = self._pending[min(self._pending)]
+        return tuple(name for name in self._same if name not in got) + missing_previous
 
     def source_step(self) -> tuple[int, dict[str, Arrays]]:
         """A source's next step now, on the newest `previous` inputs (real time)."""

@@ -13,7 +13,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import rclpy
@@ -27,16 +27,20 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from airship_msgs import contract, convert
-from airship_runtime.join import Joiner
-from airship_runtime.step import ConfigError, Step
+from airship_runtime.join import STALL_REPORT_S, Joiner
+from airship_runtime.step import ConfigError, Step, exit_process
 from airship_runtime.topology import SOURCES, Topology, topology
 
 #: Parameters that rclpy declares on every node; they are not the step's.
 ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+#: The recorder's node name (it reads every topic; see `Topology.recorded`).
+RECORDER = 'recorder'
 #: How often a node reports on /diagnostics, in stamp time (ns).
 DIAGNOSTICS_PERIOD_NS = 1_000_000_000
 #: The watchdog's safe output is sent this often (s).
 SAFE_PERIOD_S = 0.05
+#: How often a node announces contract.READY_STATUS until its first input (s).
+READY_PERIOD_S = 0.1
 
 
 def ros_qos(qos: Qos) -> QoSProfile:
@@ -92,6 +96,51 @@ class Diagnostics:
         self._last = stamp
         self._publisher.publish(convert.encode_diagnostics(stamp, self._name, values, level, message))
 
+    def announce_ready(self) -> None:
+        """The contract.READY_STATUS, stamped 0 (before the clock); the period is not touched."""
+        self._publisher.publish(
+            convert.encode_diagnostics(0, self._name, {}, 0, contract.READY_STATUS))
+
+
+def unmatched(expected: Sequence[tuple[Any, str, int]], domain_id: int) -> list[str]:
+    """Of (publisher or subscription, 'subscriptions' | 'publishers', how many), those that have
+    matched fewer, as `topic: matched/expected kind` for the log. ConfigError when an input has
+    more publishers than the topology declares: another graph (or a tool) publishes on this ROS
+    domain, and its messages would mix with ours. Extra subscriptions (someone watching) are
+    harmless."""
+    missing = []
+    for endpoint, kind, count in expected:
+        matched = (endpoint.get_subscription_count() if kind == 'subscriptions'
+                   else endpoint.get_publisher_count())
+        if matched < count:
+            missing.append(f'{endpoint.topic_name}: {matched}/{count} {kind}')
+        elif kind == 'publishers' and matched > count:
+            raise ConfigError(f'ROS domain {domain_id}: {endpoint.topic_name} has {matched} '
+                              f'publishers where the graph has {count}; another graph runs on '
+                              'this domain (give another --domain-id)')
+    return missing
+
+
+class ReadyAnnouncer:
+    """Announces contract.READY_STATUS on a node's diagnostics every READY_PERIOD_S until
+    `stop()`.
+
+    A writer that has matched a reader does not mean that the reader has matched the writer,
+    and a volatile reader drops what a writer it does not know yet sends (Fast DDS). So the
+    source starts the clock only once every node has announced that its own endpoints, readers
+    included, have matched."""
+
+    def __init__(self, node: Node, diagnostics: Diagnostics) -> None:
+        self._node = node
+        self._diagnostics = diagnostics
+        diagnostics.announce_ready()
+        self._timer = node.create_timer(READY_PERIOD_S, diagnostics.announce_ready)
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self._node.destroy_timer(self._timer)
+            self._timer = None
+
 
 class NodeRuntime(Node):
     """A node of the graph: its spec from the topology, its step function, raw CDR on ROS.
@@ -141,22 +190,38 @@ class NodeRuntime(Node):
         # Inputs of the previous step close the loop's cycle: they are subscribed at once, the
         # others only once every output reaches its readers.
         self._subscribe('previous')
+        #: The source's second barrier: the nodes that have not announced they are ready.
+        self._not_ready: set[str] = set()
+        self._ready: ReadyAnnouncer | None = None
+        if self.spec.is_source:
+            self._not_ready = {f'{contract.NAMESPACE}/{spec.name}' for spec in self.topology.nodes
+                               if spec is not self.spec}
+            if self.topology.recorded:
+                self._not_ready.add(f'{contract.NAMESPACE}/{RECORDER}')
+            self._readiness = self.create_subscription(
+                message_class(convert.DIAGNOSTICS_TYPE), contract.DIAGNOSTICS.name,
+                self._on_readiness, 50, raw=True)
         self._barrier = self.create_timer(0.01, self._poll_barrier)
         self._barrier_polls = 0
         if watchdog_s > 0.0:
             self._watchdog_s = float(watchdog_s)
             self.create_timer(SAFE_PERIOD_S, self._watchdog)
+        self._last_progress = time.monotonic()
+        if not self.topology.newest_wins:
+            self.create_timer(STALL_REPORT_S / 2, self._report_stall)
 
     # --- start --------------------------------------------------------------------------------
     def _missing(self) -> list[str]:
         """What the start barrier still waits for, for the log."""
-        missing = []
-        for endpoint, kind, expected in self._expected:
-            matched = (endpoint.get_subscription_count() if kind == 'subscriptions'
-                       else endpoint.get_publisher_count())
-            if matched < expected:
-                missing.append(f'{endpoint.topic_name}: {matched}/{expected} {kind}')
+        missing = unmatched(self._expected, self.context.get_domain_id())
+        if not missing and self._not_ready:
+            missing.append(f'ready: {", ".join(sorted(self._not_ready))}')
         return missing
+
+    def _on_readiness(self, data: bytes) -> None:
+        for name, values in convert.decode_diagnostics(data).items():
+            if values['message'] == contract.READY_STATUS:
+                self._not_ready.discard(name)
 
     def _poll_barrier(self) -> None:
         missing = self._missing()
@@ -171,7 +236,10 @@ class NodeRuntime(Node):
             return                                   # and those inputs find their writers
         self.destroy_timer(self._barrier)
         if self.spec.is_source:
+            self.destroy_subscription(self._readiness)
             self._start_clock()
+        else:
+            self._ready = ReadyAnnouncer(self, self.diagnostics)
 
     def _subscribe(self, join: str) -> None:
         for item in self.spec.inputs:
@@ -181,7 +249,8 @@ class NodeRuntime(Node):
                 message_class(item.topic.type_name), item.topic.name,
                 lambda data, name=item.topic.name: self._on_input(name, data),
                 ros_qos(item.qos), raw=True)
-            self._expected.append((subscription, 'publishers', self.topology.writers(item.topic)))
+            if item.topic not in self.topology.external:       # a vehicle's: any number
+                self._expected.append((subscription, 'publishers', self.topology.writers(item.topic)))
 
     def _start_clock(self) -> None:
         self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
@@ -192,6 +261,7 @@ class NodeRuntime(Node):
 
     # --- steps --------------------------------------------------------------------------------
     def _on_input(self, topic: str, data: bytes) -> None:
+        self._last_progress = time.monotonic()
         try:
             arrays = self._codecs[topic].decode(data)
             stamp = stamp_ns(data)
@@ -223,6 +293,9 @@ class NodeRuntime(Node):
     def _run(self, stamp: int, inputs: dict[str, Any]) -> None:
         if self.finished.done():
             return
+        if self._ready is not None:
+            self._ready.stop()
+            self._ready = None
         outputs = self.step_function.step(stamp, inputs)
         if outputs is None:
             self._report(stamp, force=True)
@@ -232,7 +305,7 @@ class NodeRuntime(Node):
             return
         self._publish(stamp, outputs)
         self.steps += 1
-        self._last_step_wall = time.monotonic()
+        self._last_step_wall = self._last_progress = time.monotonic()
         if self.safe:
             self.safe = False
             self.get_logger().info('inputs are back: control resumed')
@@ -264,6 +337,16 @@ class NodeRuntime(Node):
         if entering or self.diagnostics.due(now):
             self._report(now, level=2, message=f'no input for {silent_s:.2f} s: safe command')
 
+    def _report_stall(self) -> None:
+        waited_s = time.monotonic() - self._last_progress
+        waiting = self.joiner.waiting_for()
+        if not waiting or waited_s < STALL_REPORT_S or self.finished.done():
+            return
+        writers = sorted({name for topic in waiting for name in self.topology.writer_names(topic)})
+        self._report(self.joiner.last_stamp or 0, force=True, level=1,
+                     message=f'waiting {waited_s:.1f} s for {", ".join(waiting)}',
+                     extra={'waiting_for': ','.join(writers), 'waiting_s': f'{waited_s:.1f}'})
+
     # --- diagnostics --------------------------------------------------------------------------
     def status(self) -> dict[str, object]:
         """The runtime's own figures, then the step's."""
@@ -280,10 +363,11 @@ class NodeRuntime(Node):
                           latency_max_ms=f'{np.max(latencies):.3f}')
         return values
 
-    def _report(self, stamp: int, force: bool = False, level: int = 0, message: str = 'ok') -> None:
+    def _report(self, stamp: int, force: bool = False, level: int = 0, message: str = 'ok',
+                extra: dict[str, object] | None = None) -> None:
         if not force and not self.diagnostics.due(stamp):
             return
-        values = self.status()
+        values = {**self.status(), **(extra or {})}
         rejected = dict(self.rejected)
         if self.joiner.late:
             rejected['rejected_stamp_not_increasing'] = self.joiner.late
@@ -306,10 +390,14 @@ def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
             publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
 
 
-def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) -> int:
-    """Initialise rclpy, build the nodes and spin them on one EventsExecutor until SIGINT,
-    SIGTERM or a node's `finished` future (exit code 0). Configuration errors are one line on
-    stderr and exit code 2."""
+def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) -> NoReturn:
+    """The life of a node process: initialise rclpy, build the nodes and spin them on one
+    EventsExecutor until SIGINT, SIGTERM or a node's `finished` future (exit code 0).
+    Configuration errors are one line on stderr and exit code 2."""
+    exit_process(_run(build, args))
+
+
+def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None) -> int:
     rclpy.init(args=list(args) if args is not None else None,
                signal_handler_options=SignalHandlerOptions.NO)
     stop = Future()
@@ -332,6 +420,7 @@ def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) 
             node.create_timer(0.1, lambda: None)        # lets Python run the signal handler
         while not stop.done():        # with a timeout: the EventsExecutor of the wheels stalls
             executor.spin_until_future_complete(stop, timeout_sec=1.0)   # timers without one
+        nodes[0].get_logger().info(f'stopping ({stop.result()})')
         for node in nodes:
             before_exit = getattr(node, 'before_exit', None)
             if before_exit is not None:
@@ -343,12 +432,14 @@ def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) 
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, signal.SIG_IGN)
         flush_publishers(nodes)
+        if nodes:
+            nodes[0].get_logger().info('published messages acknowledged')
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
 
-def main(name: str, make_step: Callable[[dict[str, Any]], Step]) -> int:
+def main(name: str, make_step: Callable[[dict[str, Any]], Step]) -> NoReturn:
     """Console entry of one node: `python -m MODULE --ros-args --params-file FILE`."""
-    return run(lambda: [NodeRuntime(name, make_step)], sys.argv)
+    run(lambda: [NodeRuntime(name, make_step)], sys.argv)

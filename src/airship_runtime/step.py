@@ -8,7 +8,9 @@ to build.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+import os
+import sys
+from typing import Any, NoReturn, Protocol
 
 Arrays = dict[str, Any]
 
@@ -42,3 +44,12 @@ class WatchedStep(Step, Protocol):
 
     def safe_outputs(self) -> dict[str, Arrays]:
         """What to publish when no input has come for the watchdog's time."""
+
+
+def exit_process(code: int) -> NoReturn:
+    """End a node's or the command line's process once everything is written, flushed and shut
+    down: the interpreter's own teardown of the DDS and numba libraries takes one or two
+    seconds and has nothing left to save."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

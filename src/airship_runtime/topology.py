@@ -76,6 +76,10 @@ class Topology:
         """Publishers of `topic` inside the graph."""
         return sum(topic in spec.outputs for spec in self.nodes)
 
+    def writer_names(self, topic_name: str) -> tuple[str, ...]:
+        """The nodes that publish the topic named `topic_name` (as in the specs)."""
+        return tuple(spec.name for spec in self.nodes if any(t.name == topic_name for t in spec.outputs))
+
     @property
     def source(self) -> NodeSpec | None:
         """The node that owns the clock (None in telemetry: the vehicle does)."""

@@ -138,7 +138,7 @@ def read_run(path: Path, observation_points: dict[str, float],
         stamps = np.array([ns for ns, _ in items], dtype=np.int64)
         index = np.searchsorted(steps_ns, stamps)
         known = (index < len(steps_ns)) & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == stamps)
-        missing[topic.name] = int(len(steps_ns) - np.count_nonzero(known))
+        missing[topic.name] = int(len(steps_ns) - len(np.unique(stamps[known])))   # repeats once
         if items:
             try:
                 arrays = convert.topic_codec(topic, kind).decode_many([raw for _, raw in items])
@@ -153,10 +153,16 @@ def read_run(path: Path, observation_points: dict[str, float],
     diagnostics: dict[str, dict[str, str]] = {}
     for _, raw in rows[contract.DIAGNOSTICS.name]:
         try:
-            diagnostics.update(convert.decode_diagnostics(raw))
+            statuses = convert.decode_diagnostics(raw)
         except CodecError as exc:
             raise BagError(f'{path}: /diagnostics: {exc}') from None
+        diagnostics.update({name: values for name, values in statuses.items()
+                            if values['message'] != contract.READY_STATUS})
     log = RunLog(kind, signals, observation_points)
+    observer = diagnostics.get(f'{namespace}/observer', {})
+    log.covariance_resets = int(observer.get('covariance_resets', 0))
+    log.extra['rejected_odometry'] = sum(int(value) for key, value in observer.items()
+                                         if key.startswith('rejected_'))
     loop_wall_time = diagnostics.get(f'{namespace}/simulator', {}).get('wall_time_s')
     log.wall_time_s = float(loop_wall_time) if loop_wall_time is not None else 0.0
     log.extra['missing_steps'] = missing

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 from rich.console import Console
@@ -22,26 +23,49 @@ from airship_estimator.ukf import load_observer_config
 from airship_model.config import ConfigError
 from airship_model.scenario import Scenario, load_scenario
 from airship_msgs import contract
+from airship_runtime.step import exit_process
 from airship_sil.analysis import analyse, write_analysis
 from airship_sil.bag import BagError
-from airship_sil.graph import GraphError
+from airship_sil.graph import STALL_TIMEOUT_S, GraphError
 from airship_sil.loop import RunLog, run_closed_loop
-from airship_sil.rundir import default_run_directory, write_run_record
+from airship_sil.metrics import metrics_document
+from airship_sil.rundir import default_run_directory, write_metrics, write_run_record
 from airship_sim.plant import Plant, PlantDivergedError
+
+
+class Interrupted(Exception):
+    """Ctrl-C or SIGTERM during the graph run of `kind`: the log of the part flown (None if
+    nothing was recorded) and the nodes that had to be killed."""
+
+    def __init__(self, kind: str, log: RunLog | None, killed: list[str]) -> None:
+        super().__init__(kind)
+        self.kind, self.log, self.killed = kind, log, killed
+
 
 REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
-
-
-def default_domain_id() -> int:
-    """A ROS domain id for this run, 1-99 from the process id (tests use 100-219)."""
-    return 1 + os.getpid() % 99
 
 
 def _scenario_from(args: argparse.Namespace) -> Scenario:
     overrides = {key: value for key, value in (('duration_s', args.duration), ('seed', args.seed))
                  if value is not None}
     return load_scenario(args.scenario, **overrides)
+
+
+@contextmanager
+def domain(args: argparse.Namespace) -> Iterator[int]:
+    """The run's ROS domain id, held for it on this machine: `--domain-id` or a free one. The
+    in-process loop needs none."""
+    if getattr(args, 'in_process', False):
+        yield -1
+        return
+    from airship_sil.graph import claim_domain
+
+    lock = claim_domain(args.domain_id)
+    try:
+        yield lock.domain_id
+    finally:
+        lock.release()
 
 
 def demo(args: argparse.Namespace) -> int:
@@ -93,34 +117,36 @@ def summary_table(metrics: dict) -> Table:
 
 
 def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: str,
-               observer_config: object, controller_config: object, progress: Progress) -> RunLog:
-    """One graph run for controller `kind`: its processes, bag and signals (read from the bag)."""
+               observer_config: object, controller_config: object, progress: Progress,
+               domain_id: int) -> RunLog:
+    """One graph run for controller `kind`: its processes, bag and signals (read from the bag).
+    Interrupted (Ctrl-C, SIGTERM), the nodes are stopped cleanly and `Interrupted` carries the
+    log of the part flown."""
     from airship_sil.bag import read_run
-    from airship_sil.graph import Graph, GraphListener, graph_parameters, parameter_file
+    from airship_sil.graph import Graph, graph_parameters, parameter_file
 
     directory = out / kind
     directory.mkdir(parents=True, exist_ok=True)
     bag = directory / 'bag'
     parameters = parameter_file(directory / 'ros_parameters.yaml', graph_parameters(
         args.scenario, scenario, observer_config, controller_config, bag, realtime=args.realtime))
-    domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
-    graph = Graph(directory, parameters, domain_id, compose=args.compose)
-    monitor = GraphListener(domain_id)
+    graph = Graph(directory, parameters, domain_id, compose=args.compose,
+                  stall_timeout_s=args.stall_timeout)
     task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
 
     def report() -> None:
-        monitor.poll()
-        status = monitor.status('simulator')          # sim time and the loop's wall time, s
+        status = graph.listener.status('simulator') if graph.listener else {}   # sim and wall s
         if 'sim_time_s' in status:
             t = float(status['sim_time_s'])
             factor = t / max(float(status['wall_time_s']), 1e-9)
             progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
+    trajectory = make_trajectory(scenario.trajectory)
     try:
         graph.run(report, timeout_s=args.timeout)
-    finally:
-        monitor.close()
-    trajectory = make_trajectory(scenario.trajectory)
+    except KeyboardInterrupt:
+        raise Interrupted(kind, read_run(bag, trajectory.observation_points) if bag.exists()
+                          else None, graph.killed) from None
     log = read_run(bag, trajectory.observation_points)
     simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})   # last status
     if args.realtime:
@@ -145,16 +171,16 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
                                   watchdog_timeout_s=args.watchdog_timeout)
     for node in ('observer', 'trajectory_generator', 'recorder'):
         parameters[node]['odometry_qos'] = args.odometry_qos
-    domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
-    graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
-                  domain_id, telemetry=True)
-    print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
-          f'{args.odometry_qos}), commanding on {contract.ACTUATORS.resolved()}; Ctrl-C stops',
-          file=sys.stderr)
-    try:
-        graph.run(timeout_s=args.duration)            # in telemetry, the duration ends it
-    except KeyboardInterrupt:
-        pass
+    with domain(args) as domain_id:
+        graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
+                      domain_id, telemetry=True)
+        print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
+              f'{args.odometry_qos}), commanding on {contract.ACTUATORS.resolved()}; Ctrl-C stops',
+              file=sys.stderr)
+        try:
+            graph.run(timeout_s=args.duration)        # in telemetry, the duration ends it
+        except KeyboardInterrupt:
+            pass
     print(f'run directory: {out} (bag: {directory / "bag"})')
     return 0
 
@@ -178,26 +204,48 @@ def run(args: argparse.Namespace) -> int:
     logs: dict[str, RunLog] = {}
     columns = (TextColumn('{task.description}'), BarColumn(), TextColumn('{task.fields[status]}'),
                TimeRemainingColumn())
-    with Progress(*columns, console=console, disable=args.quiet) as progress:
-        for kind, config in controller_configs.items():
-            if args.in_process:
-                task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
-                clock = time.perf_counter()
-
-                def report(t: float, task: int = task, clock: float = clock) -> None:
-                    factor = t / max(time.perf_counter() - clock, 1e-9)
-                    progress.update(task, completed=t,
-                                    status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
-
-                logs[kind] = run_closed_loop(scenario, config, observer_config, report)
-            else:
-                logs[kind] = _run_graph(args, scenario, out, kind, observer_config, config,
-                                        progress)
-            logs[kind].save(out / f'{kind}.npz')
+    try:
+        with Progress(*columns, console=console, disable=args.quiet) as progress, \
+                domain(args) as domain_id:
+            fly(args, scenario, out, observer_config, controller_configs, progress, domain_id, logs)
+    except Interrupted as interrupted:
+        if interrupted.log is not None and len(interrupted.log['t']):
+            logs[interrupted.kind] = interrupted.log
+        flown = {kind: f'{float(log["t"][-1, 0]) + scenario.step_s:.2f} s' for kind, log in logs.items()}
+        killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
+        if logs:
+            metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
+            print(f'airship-sil: interrupted during {interrupted.kind.upper()}: bags closed, '
+                  f'metrics of the part flown ({", ".join(f"{k} {v}" for k, v in flown.items())}) '
+                  f'in {metrics}; `airship-sil analyse` makes the report{killed}', file=sys.stderr)
+        else:
+            print(f'airship-sil: interrupted before the first step{killed}', file=sys.stderr)
+        return 130
     analysis = write_analysis(scenario, logs, out)
     Console().print(summary_table(analysis.document))
     print(f'run directory: {out} (metrics: {analysis.metrics.name}, report: {analysis.report.name})')
     return 0
+
+
+def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config: object,
+        controller_configs: dict[str, object], progress: Progress, domain_id: int,
+        logs: dict[str, RunLog]) -> None:
+    """Fly each controller (in process or through the graph) into `logs`, saving each log."""
+    for kind, config in controller_configs.items():
+        if args.in_process:
+            task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
+            clock = time.perf_counter()
+
+            def report(t: float, task: int = task, clock: float = clock) -> None:
+                factor = t / max(time.perf_counter() - clock, 1e-9)
+                progress.update(task, completed=t,
+                                status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
+
+            logs[kind] = run_closed_loop(scenario, config, observer_config, report)
+        else:
+            logs[kind] = _run_graph(args, scenario, out, kind, observer_config, config,
+                                    progress, domain_id)
+        logs[kind].save(out / f'{kind}.npz')
 
 
 def analyse_bags(args: argparse.Namespace) -> int:
@@ -242,10 +290,10 @@ def replay_bag(args: argparse.Namespace) -> int:
                                   load_observer_config(args.observer_params),
                                   load_controller_config(args.controller_params, kind=kind),
                                   out / 'bag', replay=bag)
-    domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
-    graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
-                  replay=True)
-    graph.run(timeout_s=args.timeout)
+    with domain(args) as domain_id:
+        graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
+                      replay=True, stall_timeout_s=args.stall_timeout)
+        graph.run(timeout_s=args.timeout)
     comparison = compare_commands(bag, out / 'bag')
     (out / 'replay.json').write_text(json.dumps(
         {'bag': str(bag), 'recorded_controller': recorded_kind, 'controller': kind,
@@ -280,6 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
                              default='sensor_data', help='telemetry: QoS of the odometry input')
     closed_loop.add_argument('--watchdog-timeout', type=float, default=0.5,
                              help='telemetry: safe command after this long without odometry, s')
+    closed_loop.add_argument('--stall-timeout', type=float, default=STALL_TIMEOUT_S,
+                        help='stop the graph when sim time stands still this long, s '
+                             f'(default {STALL_TIMEOUT_S:g})')
     closed_loop.add_argument('--timeout', type=float,
                              help='stop the graph if it has not finished after this many s')
     closed_loop.add_argument('--controller', choices=sorted(CONTROLLERS), default='both')
@@ -302,6 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help='controller to replay through (default: the recorded one)')
     replay.add_argument('--out', help='output directory (default: next to the bag)')
     replay.add_argument('--domain-id', type=int, help='ROS domain id (default: from the process id)')
+    replay.add_argument('--stall-timeout', type=float, default=STALL_TIMEOUT_S,
+                        help='stop the graph when sim time stands still this long, s '
+                             f'(default {STALL_TIMEOUT_S:g})')
     replay.add_argument('--timeout', type=float, help='stop if not done after this many s')
     replay.add_argument('--controller-params', help='ROS parameter file of the controller')
     replay.add_argument('--observer-params', help='ROS parameter file of the observer')
@@ -316,7 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; configuration and model errors are reported in one line, exit code 2."""
     args = build_parser().parse_args(argv)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)   # stop the graph as on Ctrl-C
+    for signum in (signal.SIGINT, signal.SIGTERM):   # also when started with SIGINT ignored
+        signal.signal(signum, signal.default_int_handler)        # stop the graph as on Ctrl-C
     try:
         return int(args.handler(args))
     except (ConfigError, PlantDivergedError, BagError) as exc:
@@ -324,11 +379,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except GraphError as exc:
         print(f'airship-sil: error: {exc}', file=sys.stderr)
-        return 1
+        return exc.exit_code
     except KeyboardInterrupt:
         print('airship-sil: interrupted', file=sys.stderr)
         return 130
 
 
+def console() -> NoReturn:
+    """The `airship-sil` command: `main`, then the process ends at once."""
+    exit_process(main())
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    console()

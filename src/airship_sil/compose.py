@@ -7,6 +7,7 @@ between them changes. `python -m airship_sil.compose --ros-args --params-file FI
 from __future__ import annotations
 
 import sys
+from typing import NoReturn
 
 from airship_controller.node import ControllerStep
 from airship_controller.trajectory_node import TrajectoryStep
@@ -15,12 +16,12 @@ from airship_runtime.ros import NodeRuntime, run
 from airship_sim.node import SimulatorStep
 
 
-def main() -> int:
-    return run(lambda: [NodeRuntime('observer', ObserverStep.from_parameters),
+def main() -> NoReturn:
+    run(lambda: [NodeRuntime('observer', ObserverStep.from_parameters),
                         NodeRuntime('controller', ControllerStep.from_parameters),
                         NodeRuntime('trajectory_generator', TrajectoryStep.from_parameters),
                         NodeRuntime('simulator', SimulatorStep.from_parameters)], sys.argv)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    main()

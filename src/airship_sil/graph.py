@@ -7,13 +7,16 @@ The runner itself is a small rclpy node that only listens to /diagnostics for pr
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import json
+import math
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,6 +24,7 @@ from typing import Any
 import yaml
 
 from airship_msgs import contract
+from airship_runtime.join import STALL_REPORT_S
 
 #: Node name -> module run with `python -m`.
 NODE_MODULES = {
@@ -46,8 +50,78 @@ def _die_with_parent() -> None:
     ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+#: The Fast DDS profile of the graph's processes (see the file).
+FASTDDS_PROFILES = Path(__file__).resolve().parents[1] / 'airship_runtime' / 'fastdds.xml'
+#: How long the runner listens on its domain for another graph's nodes before it starts (s;
+#: a busy graph is found within 1-2.5 s). What it misses, the start barrier catches: it wants
+#: exactly the writers that the topology declares.
+DISCOVERY_S = 2.0
+#: Default of the stall watchdog: the source's sim time has not advanced for this long (s).
+STALL_TIMEOUT_S = 5.0
+#: Domain ids the runner picks from when none is given (tests use 100-219).
+DEFAULT_DOMAIN_IDS = range(1, 100)
+#: The range of ROS domain ids that Fast DDS can turn into ports.
+DOMAIN_ID_RANGE = (0, 232)
+#: On Ctrl-C, how long the loop, then the recorder, may take to stop (s).
+INTERRUPT_GRACE_S = 5.0
+LOCK_DIRECTORY = Path(tempfile.gettempdir()) / 'airship-sil-domains'
+
+
 class GraphError(Exception):
-    """A node of the graph died or the graph did not finish; the message names the node."""
+    """A node of the graph died or the graph did not finish; the message names the node.
+    `exit_code`: 1 for a failed run, 2 for bad input (a node refused its parameters, the
+    domain is taken)."""
+
+    def __init__(self, message: str, exit_code: int = 1) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+class DomainLock:
+    """A ROS domain id held for one run on this machine (an exclusive `flock` on a file under
+    LOCK_DIRECTORY, released when the run ends or its process dies)."""
+
+    def __init__(self, domain_id: int, handle: Any) -> None:
+        self.domain_id = domain_id
+        self._handle = handle
+
+    @classmethod
+    def claim(cls, candidates: Iterable[int]) -> DomainLock:
+        """The first free id of `candidates`; GraphError (exit 2) when none is."""
+        LOCK_DIRECTORY.mkdir(parents=True, exist_ok=True)
+        tried = []
+        for domain_id in candidates:
+            if not DOMAIN_ID_RANGE[0] <= domain_id <= DOMAIN_ID_RANGE[1]:
+                raise GraphError(f'--domain-id: {domain_id}; allowed: {DOMAIN_ID_RANGE[0]} to '
+                                 f'{DOMAIN_ID_RANGE[1]}', exit_code=2)
+            handle = (LOCK_DIRECTORY / f'{domain_id}.lock').open('a+')
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                tried.append(domain_id)
+                continue
+            handle.truncate(0)
+            handle.write(f'{os.getpid()}\n')
+            handle.flush()
+            return cls(domain_id, handle)
+        raise GraphError(f'ROS domain {", ".join(map(str, tried[:5]))}{" ..." if len(tried) > 5 else ""}: '
+                         'in use by another airship-sil run on this machine (give another '
+                         '--domain-id)', exit_code=2)
+
+    def release(self) -> None:
+        if not self._handle.closed:
+            fcntl.flock(self._handle, fcntl.LOCK_UN)
+            self._handle.close()
+
+
+def claim_domain(domain_id: int | None) -> DomainLock:
+    """The id asked for, or a free one of DEFAULT_DOMAIN_IDS (starting from the process id)."""
+    if domain_id is not None:
+        return DomainLock.claim([domain_id])
+    start = os.getpid() % len(DEFAULT_DOMAIN_IDS)
+    ids = list(DEFAULT_DOMAIN_IDS)
+    return DomainLock.claim(ids[start:] + ids[:start])
 
 
 @dataclass
@@ -57,6 +131,12 @@ class NodeProcess:
     name: str
     popen: subprocess.Popen[bytes]
     log_path: Path
+
+    def error_line(self) -> str:
+        """The node's one-line error (`error: ...`, printed on bad input), else its last line."""
+        lines = self.log_path.read_text(errors='replace').splitlines()
+        errors = [line for line in lines if line.startswith('error: ')]
+        return (errors or lines or ['(no output)'])[-1].removeprefix('error: ')
 
     def last_lines(self, count: int = 12) -> str:
         lines = self.log_path.read_text(errors='replace').splitlines()
@@ -76,7 +156,8 @@ def graph_environment(domain_id: int) -> dict[str, str]:
     """The environment of every process: own domain id, discovery on localhost only."""
     environment = dict(os.environ)
     environment.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                       PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0')
+                       PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0',
+                       FASTRTPS_DEFAULT_PROFILES_FILE=str(FASTDDS_PROFILES))
     return environment
 
 
@@ -93,7 +174,9 @@ class Graph:
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
                  compose: bool = False, record: bool = True, telemetry: bool = False,
-                 replay: bool = False) -> None:
+                 replay: bool = False, stall_timeout_s: float = STALL_TIMEOUT_S) -> None:
+        self.stall_timeout_s = stall_timeout_s
+        self.listener: GraphListener | None = None
         self.directory = directory
         self.parameters_path = parameters_path
         self.domain_id = domain_id
@@ -103,6 +186,8 @@ class Graph:
         self.replay = replay
         self.environment = graph_environment(domain_id)
         self.processes: dict[str, NodeProcess] = {}
+        #: Processes that did not stop within their grace and were killed.
+        self.killed: list[str] = []
 
     def _start(self, name: str, module: str) -> None:
         log_path = self.directory / 'logs' / f'{name}.log'
@@ -117,6 +202,18 @@ class Graph:
         self.processes[name] = NodeProcess(name, popen, log_path)
 
     def start(self) -> None:
+        """Listen on the domain for DISCOVERY_S (GraphError, exit 2, if nodes of another graph
+        are on it), then start the processes."""
+        self.listener = GraphListener(self.domain_id)
+        deadline = time.monotonic() + DISCOVERY_S
+        while time.monotonic() < deadline:
+            self.listener.poll(timeout_s=0.05)
+        foreign = self.listener.graph_nodes()
+        if foreign:
+            self.listener.close()
+            self.listener = None
+            raise GraphError(f'ROS domain {self.domain_id}: nodes of another graph are on it '
+                             f'({", ".join(foreign)}); give another --domain-id', exit_code=2)
         if self.record:
             self._start('recorder', NODE_MODULES['recorder'])
         if self.telemetry:                         # the vehicle outside takes the simulator's place
@@ -149,19 +246,61 @@ class Graph:
                 return process
         return None
 
+    @property
+    def source(self) -> str | None:
+        """The node that owns the clock (None in telemetry)."""
+        return None if self.telemetry else 'replay' if self.replay else 'simulator'
+
+    def waiting_chain(self) -> list[str]:
+        """Who the stalled graph waits for, the source first: follow each node's recent
+        `waiting_for` report to a node that waits for nobody (or has stopped reporting)."""
+        assert self.listener is not None and self.source is not None
+        chain = [self.source]
+        while True:
+            waiting_for = self.listener.recent(chain[-1], 2.5).get('waiting_for', '')
+            following = next((name for name in waiting_for.split(',') if name), None)
+            if following is None or following in chain:
+                return chain
+            chain.append(following)
+
     def wait(self, progress: Callable[[], None] | None = None, timeout_s: float | None = None
              ) -> float:
-        """Until the clock owner exits (its wall time, s); GraphError if a node dies first. In
-        telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
+        """Until the clock owner exits (its wall time, s); GraphError if a node dies first, or
+        if the source's sim time stands still for `stall_timeout_s` (naming the node waited
+        for). In telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
         start = time.monotonic()
         owner = self.processes.get(self.clock_owner) if self.clock_owner else None
+        sim_time, advanced = None, start
         while True:
             dead = self.failed()
             if dead is not None:
                 self.stop(grace_s=1.5)
-                raise GraphError(f'node {dead.name} exited with code {dead.popen.returncode}; '
+                code = dead.popen.returncode
+                if code == 2:                      # it refused its parameters or the domain
+                    raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
+                raise GraphError(f'node {dead.name} exited with code {code}; '
                                  f'the graph was stopped. Last lines of {dead.log_path}:\n'
                                  f'{dead.last_lines()}')
+            if self.listener is not None and self.source is not None:
+                self.listener.poll(timeout_s=0.0, callbacks=50)
+                source = self.listener.recent(self.source, 2 * STALL_REPORT_S)
+                waited_s = float(source.get('waiting_s', 0.0))    # its own count, while waiting
+                if source.get('sim_time_s', sim_time) != sim_time:
+                    sim_time, advanced = source['sim_time_s'], time.monotonic()
+                if sim_time is not None and max(waited_s, time.monotonic() - advanced) > (
+                        self.stall_timeout_s):
+                    chain = self.waiting_chain()
+                    # The loop has nothing left to save, and a node whose reader is gone would
+                    # wait for acknowledgements that never come: the loop is killed, the
+                    # recorder stopped (it closes the bag).
+                    for process in self.processes.values():
+                        if process.name != 'recorder' and process.popen.poll() is None:
+                            process.popen.kill()
+                            process.popen.wait()
+                    self.stop(grace_s=1.5)
+                    raise GraphError(f'the graph stalled at {sim_time} s of sim time: no step for '
+                                     f'{self.stall_timeout_s:g} s; waiting for: '
+                                     f'{" <- ".join(reversed(chain))}; the graph was stopped')
             if owner is not None and owner.popen.poll() == 0:
                 return time.monotonic() - start
             if owner is None and timeout_s is not None and time.monotonic() - start > timeout_s:
@@ -179,35 +318,49 @@ class Graph:
         """Start, wait (see `wait`), finish; whatever happens, no process is left running."""
         try:
             self.start()
-            wall_time_s = self.wait(progress, timeout_s)
+            try:
+                wall_time_s = self.wait(progress, timeout_s)
+            except KeyboardInterrupt:            # Ctrl-C, SIGTERM: all at once (the recorder
+                self.killed += self._signal(     # writes until 0.3 s of silence), bag closed
+                    list(self.processes.values()), INTERRUPT_GRACE_S)
+                raise
             self.finish()
             return wall_time_s
         finally:
             self.stop()
 
     def finish(self) -> None:
-        """After the last step: stop the loop, then the recorder (it writes what it has left)."""
+        """After the last step: stop the loop, then the recorder (it writes what it has left
+        and closes the bag); a process that has not stopped within its grace is killed and
+        named in `killed`."""
         loop = [p for name, p in self.processes.items() if name != 'recorder']
-        self._signal(loop, grace_s=15.0)            # they wait until the recorder has all
+        self.killed += self._signal(loop, grace_s=15.0)   # they wait for the recorder's acks
         if 'recorder' in self.processes:
-            self._signal([self.processes['recorder']], grace_s=20.0)
+            self.killed += self._signal([self.processes['recorder']], grace_s=20.0)
 
     def stop(self, grace_s: float = 1.5) -> None:
         """Stop every process still running: SIGINT, then SIGKILL after `grace_s`."""
-        self._signal(list(self.processes.values()), grace_s)
+        self.killed += self._signal(list(self.processes.values()), grace_s)
+        if self.listener is not None:
+            self.listener.close()
+            self.listener = None
 
     @staticmethod
-    def _signal(processes: list[NodeProcess], grace_s: float) -> None:
+    def _signal(processes: list[NodeProcess], grace_s: float) -> list[str]:
+        """SIGINT, then SIGKILL after `grace_s` (s); the names of the processes killed."""
         running = [p for p in processes if p.popen.poll() is None]
         for process in running:
             process.popen.send_signal(signal.SIGINT)
         deadline = time.monotonic() + grace_s
+        killed = []
         for process in running:
             try:
                 process.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 process.popen.kill()
                 process.popen.wait()
+                killed.append(process.name)
+        return killed
 
 
 class GraphListener:
@@ -225,8 +378,8 @@ class GraphListener:
         os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=domain_id)
-        self._node = rclpy.create_node('listener', namespace=contract.NAMESPACE,
-                                       context=self._context)
+        self._node = rclpy.create_node(f'runner_{os.getpid()}_{id(self) % 10_000}',
+                                       namespace=contract.NAMESPACE, context=self._context)
         self._node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name, self._on_array, 10)
         if clock:
             self._node.create_subscription(Clock, contract.CLOCK.name, self._on_clock,
@@ -234,11 +387,25 @@ class GraphListener:
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
         self.values: dict[str, dict[str, str]] = {}
+        self.received: dict[str, float] = {}
         self.clock_ns: int | None = None
 
     def _on_array(self, array: Any) -> None:
         for status in array.status:
             self.values[status.name] = {item.key: item.value for item in status.values}
+            self.received[status.name] = time.monotonic()
+
+    def recent(self, node: str, within_s: float) -> dict[str, str]:
+        """The latest values of `node` if they arrived in the last `within_s` s, else {}."""
+        name = f'{contract.NAMESPACE}/{node}'
+        if time.monotonic() - self.received.get(name, -math.inf) > within_s:
+            return {}
+        return self.values.get(name, {})
+
+    def graph_nodes(self) -> list[str]:
+        """The nodes of a graph (the names a runner starts) on this domain, fully qualified."""
+        return sorted(f'{namespace}/{name}' for name, namespace in self._node.get_node_names_and_namespaces()
+                      if namespace == contract.NAMESPACE and name in NODE_MODULES)
 
     def _on_clock(self, message: Any) -> None:
         self.clock_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
@@ -280,7 +447,7 @@ def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
         'observer': {**graph, 'vehicle': str(scenario.vehicle), **plain(observer_config)},
         'controller': {**graph, 'vehicle': str(scenario.vehicle), **plain(controller_config)},
         'trajectory_generator': {**graph, 'scenario': scenario_source},
-        'recorder': {'bag': str(bag), 'run_metadata': json.dumps({
+        'recorder': {**graph, 'bag': str(bag), 'run_metadata': json.dumps({
             'scenario_source': scenario_source, 'scenario': scenario.name,
             'duration_s': scenario.duration_s, 'seed': scenario.seed,
             'controller': controller_config.kind, 'realtime': realtime,

@@ -5,10 +5,14 @@ true ones against the path reference (NED, m); the heading error is against the 
 Windows: `initial` (0-30 s) and one per disturbance event, named as in the scenario. The
 lumped-uncertainty error of a window is taken after `SETTLING_S` from its start (the observer
 needs that long to follow a step); its peak is the true signal's largest magnitude in the window.
+Windows are clipped to the time flown. Figures skip the steps a bag lacks (NaN); a figure with
+no sample to compute it from is NaN here and null in metrics.json, whose `not_computed` lists
+them (and a window's `note` says why).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -21,12 +25,26 @@ INITIAL_WINDOW_S = (0.0, 30.0)
 SETTLING_S = 2.0
 
 
+def _finite(values: np.ndarray) -> np.ndarray:
+    """The finite values (a step a bag lacks is NaN in every signal of its topic)."""
+    return values[np.isfinite(values)]
+
+
 def _rms(values: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(values**2))) if values.size else float('nan')
+    """RMS of the finite values; NaN (null in metrics.json) if there is none."""
+    values = _finite(values)
+    return float(np.sqrt(np.mean(values**2))) if values.size else math.nan
 
 
 def _max(values: np.ndarray) -> float:
-    return float(np.max(np.abs(values))) if values.size else float('nan')
+    """Largest magnitude of the finite values; NaN if there is none."""
+    values = _finite(values)
+    return float(np.max(np.abs(values))) if values.size else math.nan
+
+
+def _mean(values: np.ndarray) -> float:
+    values = _finite(values)
+    return float(np.mean(values)) if values.size else math.nan
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
@@ -52,7 +70,14 @@ def window_metrics(log: RunLog, name: str, start_s: float, end_s: float) -> dict
     settled = inside & (t >= start_s + SETTLING_S)
     truth, estimate = log['true_lumped_uncertainty'], log['estimate_lumped_uncertainty']
     estimation_error = estimate[settled] - truth[settled]
+    notes = []
+    if not inside.any():
+        notes.append('no step of the run lies in this window')
+    elif not settled.any():
+        notes.append(f'shorter than the {SETTLING_S:g} s the observer needs to settle: no '
+                     'lumped-uncertainty error')
     return {
+        **({'note': '; '.join(notes)} if notes else {}),
         'name': name,
         'start_s': float(start_s),
         'end_s': float(end_s),
@@ -71,8 +96,10 @@ def chattering(log: RunLog, vehicle: Vehicle) -> tuple[float, dict[str, float]]:
     """Total variation of the actuator commands per second: summed over the actuators with each
     normalised by its full range (1/s), and per actuator in its own unit (N/s or rad/s)."""
     command = log['command']
-    duration = max(float(log['t'][-1, 0] - log['t'][0, 0]), 1e-9)
-    variation = np.sum(np.abs(np.diff(command, axis=0)), axis=0) / duration
+    duration = float(log['t'][-1, 0] - log['t'][0, 0]) if len(command) > 1 else 0.0
+    if duration <= 0.0:
+        return math.nan, dict.fromkeys(ACTUATOR_NAMES, math.nan)
+    variation = np.nansum(np.abs(np.diff(command, axis=0)), axis=0) / duration   # a gap adds 0
     span = vehicle.u_max - vehicle.u_min
     return float(np.sum(variation / span)), dict(zip(ACTUATOR_NAMES, map(float, variation)))
 
@@ -81,12 +108,15 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
     """The RUN record: steps, timing, the whole run, the windows, effort, chattering."""
     t = log['t'][:, 0]
     duration = float(t[-1] + scenario.step_s) if len(t) else 0.0
-    windows = [window_metrics(log, 'initial', *INITIAL_WINDOW_S)]
+    windows = [window_metrics(log, 'initial', INITIAL_WINDOW_S[0],
+                              min(INITIAL_WINDOW_S[1], duration))]
     windows += [window_metrics(log, event.name, event.start_s, min(event.end_s, duration))
                 for event in scenario.disturbances if event.start_s < duration]
     errors = tracking_errors(log)
     steps = len(t)
     total_chattering, per_actuator = chattering(log, vehicle)
+    command, saturated = log['command'], log['saturated']
+    known = np.all(np.isfinite(saturated), axis=1)
     observation = {}
     for name, t_point in log.observation_points.items():
         if t_point < duration:
@@ -94,23 +124,27 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
             observation[name] = {'t_s': float(t_point),
                                  'horizontal_error_m': float(errors['horizontal'][k]),
                                  'vertical_error_m': float(abs(errors['vertical'][k]))}
+            # (NaN, so null, when the bag lacks that step)
     return {
         'steps': steps,
         'wall_time_s': log.wall_time_s,
-        'real_time_factor': duration / log.wall_time_s if log.wall_time_s > 0 else float('inf'),
+        'real_time_factor': duration / log.wall_time_s if log.wall_time_s > 0 else math.nan,
         'whole_run': window_metrics(log, 'whole_run', 0.0, duration),
         'windows': windows,
         'observation_points': observation,
         'chattering': total_chattering,
         'chattering_per_actuator': per_actuator,
-        'saturated_fraction': float(np.mean(np.any(log['saturated'] > 0.5, axis=1))),
-        'saturated_fraction_per_actuator': dict(zip(
-            ACTUATOR_NAMES, map(float, np.mean(log['saturated'] > 0.5, axis=0)))),
-        'control_effort_rms': dict(zip(ACTUATOR_NAMES, map(float, np.sqrt(np.mean(log['command']**2, axis=0))))),
-        'thrust_impulse_N_s': float(np.sum(log['command'][:, 0]) * scenario.step_s),
+        'saturated_fraction': _mean(np.where(known, np.any(saturated > 0.5, axis=1), np.nan)),
+        'saturated_fraction_per_actuator': {
+            name: _mean(np.where(known, saturated[:, i] > 0.5, np.nan))
+            for i, name in enumerate(ACTUATOR_NAMES)},
+        'control_effort_rms': {name: _rms(command[:, i]) for i, name in enumerate(ACTUATOR_NAMES)},
+        'thrust_impulse_N_s': float(np.nansum(command[:, 0]) * scenario.step_s),
         'observer_covariance_resets': log.covariance_resets,
-        # From bags only: steps a topic lacks; real-time mode: missed deadlines, latency (ms).
-        **{key: log.extra[key] for key in ('missing_steps', 'realtime') if key in log.extra},
+        # From bags only: steps a topic lacks, odometry the observer rejected; real-time mode:
+        # missed deadlines, latency (ms).
+        **{key: log.extra[key] for key in ('missing_steps', 'rejected_odometry', 'realtime')
+           if key in log.extra},
     }
 
 

@@ -3,11 +3,16 @@
 Messages are stamped with their own sim time; the bag is flushed every `flush_period_s` of sim
 time (default 0.02 s: a crash of the recorder loses at most that) and whenever the stream has
 paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses nothing), and
-closed properly on
-SIGINT/SIGTERM after the messages already delivered have been written. Lost messages (the
-middleware's message-lost events) are counted per topic and written into the bag's metadata.
-Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `odometry_qos` (sensor_data for telemetry), `run_metadata` (a
-JSON string kept in the bag's metadata: the scenario, seed and controller of the run).
+closed properly on SIGINT/SIGTERM after the messages already delivered have been written. Lost
+messages (the middleware's message-lost events) are counted per topic and written into the
+bag's metadata.
+
+Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `odometry_qos`
+(sensor_data for telemetry), `run_metadata` (a JSON string kept in the bag's metadata: the
+scenario, seed and controller of the run) and the graph parameters of the runtime, from which
+it knows how many writers each topic has. Once it has matched them all it announces that it is
+ready (contract.READY_STATUS), and the source starts the clock only then: the bag misses
+nothing of the first step.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import NoReturn
 
 from airship_msgs.codec import CodecError, message_class, stamp_ns
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
@@ -23,7 +29,15 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 
 from airship_msgs import contract
-from airship_runtime.ros import Diagnostics, node_parameters, ros_qos, run
+from airship_runtime.ros import (
+    Diagnostics,
+    ReadyAnnouncer,
+    graph_topology,
+    node_parameters,
+    ros_qos,
+    run,
+    unmatched,
+)
 from airship_runtime.step import ConfigError
 from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter
 
@@ -57,18 +71,30 @@ class RecorderNode(Node):
             odometry_qos = contract.qos_profile(str(self.settings.get('odometry_qos', 'lockstep')))
         except ValueError as exc:
             raise ConfigError(f'odometry_qos: {exc}') from None
+        graph = graph_topology({key: self.settings[key] for key in ('source', 'record', 'realtime')
+                                if key in self.settings})
+        self._expected = []
         for name, topic in topics.items():
             qos = odometry_qos if topic is contract.ODOM and not odometry_qos.reliable else (
                 contract.RECORDER_QOS)
-            self.create_subscription(
+            subscription = self.create_subscription(
                 message_class(topic.type_name), name,
                 lambda cdr, name=name: self._on_message(name, cdr), ros_qos(qos), raw=True,
                 event_callbacks=SubscriptionEventCallbacks(
                     message_lost=lambda info, name=name: self._on_lost(name, info)))
+            if topic is not contract.DIAGNOSTICS and topic not in graph.external:
+                self._expected.append((subscription, 'publishers', graph.writers(topic)))
         self._diagnostics = Diagnostics(self)
+        self._ready: ReadyAnnouncer | None = None
+        self._barrier = self.create_timer(0.01, self._poll_barrier)
         self._idle_flush_s = float(self.settings.get('idle_flush_s', 0.25))
         if self._idle_flush_s > 0.0:
             self.create_timer(self._idle_flush_s, self._flush_when_idle)
+
+    def _poll_barrier(self) -> None:
+        if not unmatched(self._expected, self.context.get_domain_id()):
+            self.destroy_timer(self._barrier)
+            self._ready = ReadyAnnouncer(self, self._diagnostics)
 
     def _flush_when_idle(self) -> None:
         if time.monotonic() - self._last_receive >= self._idle_flush_s:
@@ -82,6 +108,9 @@ class RecorderNode(Node):
             return
         self.bag.write(topic, stamp, cdr)
         self._last_receive = time.monotonic()
+        if self._ready is not None and topic != contract.DIAGNOSTICS.resolved():
+            self._ready.stop()                   # the clock runs
+            self._ready = None
         if stamp >= self._next_flush_ns:
             self.bag.flush()
             self._next_flush_ns = stamp + self._flush_ns
@@ -112,10 +141,10 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
+def main(args: list[str] | None = None) -> NoReturn:
     """Console entry: `python -m airship_sil.recorder --ros-args -p bag:=DIR`."""
-    return run(lambda: [RecorderNode()], args if args is not None else sys.argv)
+    run(lambda: [RecorderNode()], args if args is not None else sys.argv)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    main()

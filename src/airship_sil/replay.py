@@ -9,7 +9,7 @@ and the graph parameters of the runtime.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 from airship_msgs.codec import stamp_ns
@@ -100,12 +100,12 @@ class ReplayStep:
         return {'steps': len(self.steps), 'replayed': self._replayed}
 
 
-def main() -> int:
+def main() -> NoReturn:
     """Console entry: `python -m airship_sil.replay --ros-args --params-file FILE`."""
     from airship_runtime.ros import main as run_node
 
-    return run_node('replay', ReplayStep.from_parameters)
+    run_node('replay', ReplayStep.from_parameters)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import platform
 import subprocess
 from datetime import datetime, timezone
@@ -62,11 +63,32 @@ def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, 
     (directory / 'run.json').write_text(json.dumps(record, indent=2) + '\n')
 
 
+def strict_json(document: Any, path: str = '', not_computed: list[str] | None = None) -> Any:
+    """`document` with every NaN or infinite float replaced by None, their paths (such as
+    `controllers.smc.windows.0.lumped_uncertainty_rmse.3`) appended to `not_computed`."""
+    if isinstance(document, dict):
+        return {key: strict_json(value, f'{path}.{key}' if path else str(key), not_computed)
+                for key, value in document.items()}
+    if isinstance(document, (list, tuple)):
+        return [strict_json(value, f'{path}.{index}', not_computed)
+                for index, value in enumerate(document)]
+    if isinstance(document, float) and not math.isfinite(document):
+        if not_computed is not None:
+            not_computed.append(path)
+        return None
+    return document
+
+
 def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
-    """Write metrics.json; its path."""
+    """Write metrics.json, strict JSON: a figure that could not be computed is null and listed
+    under `not_computed`; its path."""
+    not_computed: list[str] = []
+    document = strict_json(metrics, not_computed=not_computed)
+    document['not_computed'] = not_computed
     path = directory / 'metrics.json'
-    path.write_text(json.dumps(metrics, indent=2) + '\n')
+    path.write_text(json.dumps(document, indent=2, allow_nan=False) + '\n')
     return path
 
 
-__all__ = ['default_run_directory', 'plain', 'project_revision', 'write_metrics', 'write_run_record']
+__all__ = ['default_run_directory', 'plain', 'project_revision', 'strict_json', 'write_metrics',
+           'write_run_record']

@@ -9,7 +9,7 @@ optional `duration_s` and `seed` overrides, and the graph parameters of the runt
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -61,12 +61,12 @@ class SimulatorStep:
                 'steps': self.scenario.steps}
 
 
-def main() -> int:
+def main() -> NoReturn:
     """Console entry: `python -m airship_sim.node --ros-args --params-file FILE`."""
     from airship_runtime.ros import main as run_node
 
-    return run_node('simulator', SimulatorStep.from_parameters)
+    run_node('simulator', SimulatorStep.from_parameters)
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    main()

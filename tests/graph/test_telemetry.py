@@ -136,9 +136,15 @@ def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> Non
         assert readers == 1
         vehicle.wait(lambda: vehicle.odometry.get_subscription_count() >= readers
                      and vehicle.command_subscription.get_publisher_count() >= 1, graph)
+        vehicle.feed(1.0)                     # the first steps of each node (caches, buffers)
+        first = set(vehicle.stamps)
+        assert any(stamp_ns(m.header.stamp) in first for _, m in vehicle.commands), \
+            'no odometry of the first second answered'
+        counted_from = len(vehicle.stamps)
         vehicle.feed(2.0)
-        answered = [m for _, m in vehicle.commands if stamp_ns(m.header.stamp) in set(vehicle.stamps)]
-        assert len(answered) >= 0.8 * len(vehicle.stamps)          # best effort: most of them
+        fed = set(vehicle.stamps[counted_from:])
+        answered = [m for _, m in vehicle.commands if stamp_ns(m.header.stamp) in fed]
+        assert len(answered) >= 0.8 * len(fed)          # best effort, newest wins: most of them
         assert np.median([m.thrust for m in answered]) > 1.0        # flying, not the safe command
 
         silent_from = vehicle.feed(0.5)

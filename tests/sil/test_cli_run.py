@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -14,6 +16,7 @@ from rosbags.rosbag2 import Reader
 from airship_model.scenario import load_scenario
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
+from airship_sil.rundir import strict_json
 
 
 def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> None:
@@ -54,7 +57,7 @@ def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path,
          '--out', str(out), '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300'],
         capture_output=True, text=True, timeout=400, check=False)
     assert result.returncode == 0, result.stderr
-    run = json.loads((out / 'metrics.json').read_text())['controllers']['smc']
+    run = read_strict_json(out / 'metrics.json')['controllers']['smc']
     assert run['steps'] == 500
     assert run['missing_steps'] == dict.fromkeys(run['missing_steps'], 0) and run['missing_steps']
     with Reader(out / 'smc' / 'bag') as reader:
@@ -71,8 +74,8 @@ def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path,
         assert f'alt="{name}" src="data:image/png;base64,' in report
 
     scenario = load_scenario('paper', duration_s=1.0)
-    in_process = metrics_document(scenario, {'smc': run_scenario(scenario, 'smc')},
-                                  scenario.load_vehicle())['controllers']['smc']
+    in_process = strict_json(metrics_document(scenario, {'smc': run_scenario(scenario, 'smc')},
+                                              scenario.load_vehicle()))['controllers']['smc']
     timing = {'wall_time_s', 'real_time_factor', 'missing_steps'}
     assert set(in_process) - timing <= set(run)
     for key in set(in_process) - timing:
@@ -96,3 +99,61 @@ def test_bad_scenario_is_one_line_without_traceback(tmp_path: Path) -> None:
                             check=False)
     assert result.returncode == 2
     assert 'nope' in result.stderr and 'Traceback' not in result.stderr
+
+
+def read_strict_json(path: Path) -> dict:
+    """The document, refusing NaN and Infinity as JSON.parse would."""
+    def refuse(constant: str) -> None:
+        raise AssertionError(f'{path}: {constant} is not JSON')
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+def test_a_short_run_writes_strict_json_with_null_and_the_reason(tmp_path: Path) -> None:
+    out = tmp_path / 'short'
+    result = subprocess.run(
+        [sys.executable, '-m', 'airship_sil.cli', 'run', '--in-process', '--controller', 'usmc',
+         '--duration', '1', '--out', str(out), '--quiet'],
+        capture_output=True, text=True, timeout=300, check=False)
+    assert result.returncode == 0, result.stderr
+    metrics = read_strict_json(out / 'metrics.json')
+    run = metrics['controllers']['usmc']
+    initial = run['windows'][0]
+    assert initial['name'] == 'initial' and initial['end_s'] == 1.0        # clipped to the run
+    assert initial['lumped_uncertainty_rmse'] == [None] * 6
+    assert 'settle' in initial['note']
+    assert 'controllers.usmc.windows.0.lumped_uncertainty_rmse.0' in metrics['not_computed']
+    assert math.isfinite(run['chattering']) and math.isfinite(run['whole_run']['horizontal_error_m']['max'])
+
+
+def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
+        tmp_path: Path, domain_ids) -> None:
+    from airship_sil.graph import GraphListener
+
+    out, domain_id = tmp_path / 'interrupted', domain_ids()
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'usmc', '--duration', '60',
+         '--out', str(out), '--quiet', '--domain-id', str(domain_id)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    listener = GraphListener(domain_id)
+    try:
+        deadline = time.monotonic() + 120
+        while float(listener.status('simulator').get('sim_time_s', -1)) < 2.0:
+            assert time.monotonic() < deadline and process.poll() is None, 'the run did not get going'
+            listener.poll(timeout_s=0.05, callbacks=50)
+        process.send_signal(signal.SIGINT)
+        interrupted = time.monotonic()
+        _, stderr = process.communicate(timeout=60)
+        stopped_s = time.monotonic() - interrupted
+    finally:
+        listener.close()
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, stderr
+    assert stopped_s <= 5.0                     # the nodes' grace; 2.9 s measured (README)
+    assert 'Traceback' not in stderr and stderr.count('\n') == 1
+    assert 'interrupted during USMC: bags closed' in stderr and 'airship-sil analyse' in stderr
+    with Reader(out / 'usmc' / 'bag') as reader:                         # closed: it opens
+        flown = reader.message_count
+    run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
+    assert 1000 <= run['steps'] < 30_000 and flown >= run['steps'] * 11
+    assert all(count <= 1 for count in run['missing_steps'].values())   # the step cut short

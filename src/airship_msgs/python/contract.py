@@ -10,6 +10,10 @@ from dataclasses import dataclass
 
 NAMESPACE = '/airship'
 
+#: The /diagnostics status message by which a node tells the source that every endpoint of its
+#: own has matched (repeated until its first input); not a status of the run.
+READY_STATUS = 'ready: every endpoint matched, waiting for the clock'
+
 #: Frame ids (REP 103 / 105).
 ODOM_FRAME = 'odom'
 BASE_LINK_FRAME = 'base_link'
@@ -27,8 +31,10 @@ class Qos:
 #: The lockstep loop: every message of every step is delivered, in order. The depth lets the
 #: recorder fall up to one second (500 steps) behind without losing a message.
 LOCKSTEP_QOS = Qos(reliable=True, depth=500)
-#: The recorder: reliable, and deep enough to hold two seconds of every topic.
-RECORDER_QOS = Qos(reliable=True, depth=1000)
+#: The recorder: reliable, and deep enough to hold ten seconds of every topic (a loop on the
+#: same cores can outrun it for a while: two composed graphs on 2 cores lost one message of
+#: 22,000 with a depth of two seconds).
+RECORDER_QOS = Qos(reliable=True, depth=5000)
 #: Inputs from a real vehicle: best effort, the newest five (ROS's sensor-data profile).
 SENSOR_QOS = Qos(reliable=False, depth=5)
 #: Inputs of the loop in real time: reliable, but only the newest sample is kept, so a node that
