@@ -31,14 +31,28 @@ from pydantic import Field
 from pydantic.dataclasses import dataclass as file_dataclass
 
 from airship_model import model
-from airship_model.config import FILE_CONFIG, NonNegative, Real, load_ros_parameters
+from airship_model.config import FILE_CONFIG, Between, load_ros_parameters
 from airship_model.vehicle import Vehicle
 
 STATE_SIZE = 18
 MEASUREMENT_SIZE = 12
 ANGLES = slice(3, 6)
 
-Triple = tuple[NonNegative, NonNegative, NonNegative]
+Alpha = Between(0.0, 1.0, above=True)
+Beta = Between(0.0, 10.0)
+#: n + kappa >= 1 for the n = 18 states: below it the sigma points' spread is not real.
+Kappa = Between(1.0 - STATE_SIZE, 100.0)
+StepLength = Between(0.0, 0.1, above=True)
+#: Standard deviations (in the unit of the field's name): 0 allowed where a state may be
+#: known exactly; the lumped uncertainty's process noise and R must be above 0, or the
+#: estimate cannot move and R is singular (the filter would reset its covariance every step).
+PositionStd = Between(0.0, 100.0)
+AngleStd = Between(0.0, math.pi)
+SpeedStd = Between(0.0, 20.0)
+LumpedStd = Between(0.0, 1e4)
+LumpedProcessStd = Between(0.0, 1e4, above=True)
+MeasurementStd = tuple[Between(0.0, 100.0, above=True), Between(0.0, math.pi, above=True),
+                       Between(0.0, 20.0, above=True), Between(0.0, 20.0, above=True)]
 
 
 @file_dataclass(frozen=True, config=FILE_CONFIG)
@@ -46,26 +60,26 @@ class ObserverConfig:
     """Tuning of the UKF. Standard deviations per block of three axes; process noise is per
     step of `nominal_step_s` and scales with the actual step."""
 
-    alpha: Annotated[Real, Field(gt=0, le=1)]
-    beta: Real
-    kappa: Real
-    nominal_step_s: Annotated[Real, Field(gt=0)]
+    alpha: Alpha
+    beta: Beta                                  # 2 is optimal for Gaussian priors
+    kappa: Kappa
+    nominal_step_s: StepLength
     # P0: measured states at the measurement noise, d at 10-20 % of the largest force.
-    initial_std_position_m: NonNegative
-    initial_std_attitude_rad: NonNegative
-    initial_std_velocity_m_s: NonNegative
-    initial_std_rate_rad_s: NonNegative
-    initial_std_force_N: NonNegative
-    initial_std_moment_N_m: NonNegative
+    initial_std_position_m: PositionStd
+    initial_std_attitude_rad: AngleStd
+    initial_std_velocity_m_s: SpeedStd
+    initial_std_rate_rad_s: SpeedStd
+    initial_std_force_N: LumpedStd
+    initial_std_moment_N_m: LumpedStd
     # Q per nominal step: kinematics near exact, dynamics moderate, d from how fast it changes.
-    process_std_position_m: NonNegative
-    process_std_attitude_rad: NonNegative
-    process_std_velocity_m_s: NonNegative
-    process_std_rate_rad_s: NonNegative
-    process_std_force_N: NonNegative
-    process_std_moment_N_m: NonNegative
+    process_std_position_m: PositionStd
+    process_std_attitude_rad: AngleStd
+    process_std_velocity_m_s: SpeedStd
+    process_std_rate_rad_s: SpeedStd
+    process_std_force_N: LumpedProcessStd
+    process_std_moment_N_m: LumpedProcessStd
     # R when the odometry carries no covariance (position m, attitude rad, velocity m/s, rate rad/s).
-    measurement_std: tuple[NonNegative, NonNegative, NonNegative, NonNegative]
+    measurement_std: MeasurementStd
 
     def initial_covariance(self) -> np.ndarray:
         """P0, diagonal."""
@@ -243,6 +257,15 @@ class ObserverEstimate:
     covariance_resets: int
 
 
+#: Covariance resets on this many odometry samples in a row end the run: the filter is no
+#: longer estimating anything (its tuning or the odometry is wrong).
+MAX_CONSECUTIVE_RESETS = 10
+
+
+class ObserverDivergedError(RuntimeError):
+    """The observer had to reset its covariance on MAX_CONSECUTIVE_RESETS samples in a row."""
+
+
 class LumpedUncertaintyObserver:
     """The observer node's core: odometry and actuator commands in, estimates out.
 
@@ -264,6 +287,7 @@ class LumpedUncertaintyObserver:
         self._applied: np.ndarray | None = None
         self._command = np.zeros(6)
         self.covariance_resets = 0
+        self._resets_in_a_row = 0
         self._default_r = np.diag(config.default_measurement_std() ** 2)
         self._q_step = -1.0
         self._r_std: np.ndarray | None = None
@@ -296,9 +320,15 @@ class LumpedUncertaintyObserver:
             def mean_only() -> None:
                 ukf.x = observer_transition(ukf.x, dt, applied, self.params)
 
+            resets = self.covariance_resets
             self._guarded(lambda: ukf.predict(dt=dt, applied=applied), mean_only)
             self._applied = model.actuator_lag_exact(applied, self._command, dt, self.params)
             self._guarded(lambda: ukf.update(z, R=r), lambda: None)
+            self._resets_in_a_row = self._resets_in_a_row + 1 if self.covariance_resets > resets else 0
+            if self._resets_in_a_row >= MAX_CONSECUTIVE_RESETS:
+                raise ObserverDivergedError(
+                    f'the observer reset its covariance on {self._resets_in_a_row} odometry samples '
+                    f'in a row (at {stamp_ns / 1e9:.3f} s): its tuning or the odometry is wrong')
         self._stamp_ns = stamp_ns
         self._last_measurement = z
         nis = float(ukf.y @ ukf.SI @ ukf.y)

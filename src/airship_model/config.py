@@ -7,6 +7,7 @@ what is allowed, so that a command-line user never sees a traceback.
 from __future__ import annotations
 
 import dataclasses
+import re
 import typing
 from collections.abc import Mapping
 from importlib import resources
@@ -14,7 +15,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
-from pydantic import ConfigDict, Field, Strict, TypeAdapter, ValidationError
+from pydantic import AllowInfNan, ConfigDict, Field, Strict, TypeAdapter, ValidationError
 
 from airship_runtime.step import ConfigError  # one error class for every file and parameter
 
@@ -22,22 +23,70 @@ T = TypeVar('T')
 
 #: Config of every file dataclass: unknown keys are errors.
 FILE_CONFIG = ConfigDict(extra='forbid')
-#: A number as written in a file: an int or a float, never a string or a bool.
-Real = typing.Annotated[float, Strict()]
+#: A number as written in a file: an int or a float, never a string or a bool, and finite
+#: (no field of ours means anything at NaN or infinity).
+Real = typing.Annotated[float, Strict(), AllowInfNan(False)]
 Positive = typing.Annotated[Real, Field(gt=0)]
 NonNegative = typing.Annotated[Real, Field(ge=0)]
+#: A whole number as written in a file: never a bool (`seed: true` is not 1), a float or a string.
+Integer = typing.Annotated[int, Strict()]
+
+
+def Between(low: float, high: float, *, above: bool = False) -> Any:  # noqa: N802 (a type)
+    """A finite number in [low, high] (in (low, high] if `above`)."""
+    bound = Field(gt=low, le=high) if above else Field(ge=low, le=high)
+    return typing.Annotated[Real, bound]
+
+
+class StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, stricter: a key given twice is an error (not "the last one wins"),
+    and floats are read as YAML 1.2 reads them (`1e-5` is a number, not a string)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'key {key!r} is given twice', key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+StrictLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$|^[-+]?\.(inf|Inf|INF)$'
+               r'|^\.(nan|NaN|NAN)$'),
+    list('-+0123456789.'))
+StrictLoader.add_constructor(
+    'tag:yaml.org,2002:map',
+    lambda loader, node: loader.construct_mapping(node))      # mappings inside lists too
+
+#: A configuration file larger than this is refused (ours are a few kB).
+MAX_YAML_BYTES = 10_000_000
 
 
 def read_yaml(path: Path) -> Any:
-    """Read one YAML document, turning I/O and syntax errors into `ConfigError`."""
+    """Read one YAML document, turning I/O, encoding, syntax and size errors into one-line
+    `ConfigError`s."""
     try:
-        text = path.read_text(encoding='utf-8')
+        if path.stat().st_size > MAX_YAML_BYTES:
+            raise ConfigError(f'{path}: {path.stat().st_size} bytes; a configuration file of at '
+                              f'most {MAX_YAML_BYTES} bytes is expected')
+        text = path.read_bytes().decode('utf-8')
     except OSError as exc:
         raise ConfigError(f'{path}: cannot read the file: {exc.strerror}') from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f'{path}: not a text file (byte {exc.start} is not UTF-8)') from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=StrictLoader)
     except yaml.YAMLError as exc:
-        raise ConfigError(f'{path}: not valid YAML: {exc}') from None
+        where = getattr(exc, 'problem_mark', None)
+        line = f' (line {where.line + 1})' if where is not None else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        raise ConfigError(f'{path}: not valid YAML{line}: {problem}') from None
+    except RecursionError:
+        raise ConfigError(f'{path}: nested too deeply to be a configuration file') from None
 
 
 def packaged_or_path(name_or_path: str | Path, package: str, folder: str) -> Path:
@@ -99,12 +148,17 @@ def _describe(error: Mapping[str, Any], cls: type) -> str:
         return f'{_field_path(loc)} is missing; it is required'
     if kind in {'model_type', 'dataclass_type'} and error.get('input') is None:
         return f'{_field_path(loc)} is empty; a mapping is required'
+    if kind == 'union_tag_invalid':
+        return (f'{_field_path(loc)}.kind = {error["ctx"]["tag"]!r} is not allowed (allowed: '
+                f'{error["ctx"]["expected_tags"]})')
     msg = str(error['msg']).removeprefix('Value error, ')
     msg = msg.replace('Input should be', 'allowed:')
     value = error.get('input')
     field = _field_path(loc)
     if kind == 'value_error' and not loc:
         return msg
+    if isinstance(value, (Mapping, list, tuple)) and kind == 'value_error':
+        return f'{field}: {msg}'             # a check across fields: the value says nothing
     return f'{field} = {value!r} is not allowed ({msg})'
 
 
@@ -134,7 +188,11 @@ def _ros_parameters(path: Path, node: str) -> dict[str, Any]:
     if not isinstance(section, Mapping) or 'ros__parameters' not in section:
         raise ConfigError(f'{path}: no `{node}: ros__parameters:` section (nodes in the file: '
                           f'{", ".join(map(str, data))})')
-    return dict(section['ros__parameters'] or {})
+    parameters = section['ros__parameters'] or {}
+    if not isinstance(parameters, Mapping):
+        raise ConfigError(f'{path}: {node}.ros__parameters is a {type(parameters).__name__}; a '
+                          'mapping of parameter names to values is required')
+    return dict(parameters)
 
 
 def load_ros_parameters(cls: type[T], defaults: Path, node: str, path: Path | None = None,

@@ -16,7 +16,9 @@ from pydantic.dataclasses import dataclass
 
 from airship_model.config import (
     FILE_CONFIG,
+    Between,
     ConfigError,
+    Integer,
     NonNegative,
     Real,
     packaged_or_path,
@@ -31,6 +33,8 @@ Speed = Annotated[Real, Field(gt=0, le=15.0)]
 Vector2 = tuple[Real, Real]
 Vector3 = tuple[Real, Real, Real]
 
+#: The strongest wind the model is meant for, m/s (the airship's top speed is 15 m/s).
+MAX_WIND_M_S = 20.0
 #: Minimum wind onset and gust duration, s: the model omits the inertial force of accelerating air.
 MIN_WIND_ONSET_S = 2.0
 
@@ -46,12 +50,13 @@ class InitialState:
 
 @dataclass(frozen=True, config=FILE_CONFIG)
 class NavigationNoise:
-    """Standard deviations of the odometry the plant reports (white, Gaussian, per axis)."""
+    """Standard deviations of the odometry the plant reports (white, Gaussian, per axis); the
+    limits are those of a navigation filter that still works at all."""
 
-    position_m: NonNegative = 0.0
-    attitude_deg: NonNegative = 0.0
-    velocity_m_s: NonNegative = 0.0
-    angular_rate_deg_s: NonNegative = 0.0
+    position_m: Between(0.0, 100.0) = 0.0
+    attitude_deg: Between(0.0, 45.0) = 0.0
+    velocity_m_s: Between(0.0, 10.0) = 0.0
+    angular_rate_deg_s: Between(0.0, 90.0) = 0.0
 
 
 @dataclass(frozen=True, config=FILE_CONFIG)
@@ -181,13 +186,24 @@ class Wind(_Window):
     """Steady wind of `speed_m_s` from `from_deg`, plus gusts and optional turbulence."""
 
     kind: Literal['wind'] = 'wind'
-    speed_m_s: Annotated[Real, Field(ge=0, le=20.0)] = 0.0
+    speed_m_s: Annotated[Real, Field(ge=0, le=MAX_WIND_M_S)] = 0.0
     from_deg: Annotated[Real, Field(ge=0, le=360.0)] = 0.0
     gusts: tuple[Gust, ...] = ()
     turbulence: Turbulence | None = None
 
+    @property
+    def peak_speed_m_s(self) -> float:
+        """An upper bound of the wind speed in the window: steady, largest gust, 3 sigma of the
+        turbulence (m/s)."""
+        gust = max((abs(g.amplitude_m_s) for g in self.gusts), default=0.0)
+        turbulence = 3.0 * self.turbulence.intensity_m_s if self.turbulence else 0.0
+        return self.speed_m_s + gust + turbulence
+
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.peak_speed_m_s > MAX_WIND_M_S:
+            raise ValueError(f'speed, gust and 3 sigma of turbulence add up to '
+                             f'{self.peak_speed_m_s:.1f} m/s; at most {MAX_WIND_M_S} m/s')
         if self.ramp_s < MIN_WIND_ONSET_S:
             raise ValueError(f'ramp_s {self.ramp_s} is below {MIN_WIND_ONSET_S} s: the model '
                              'omits the inertial force of accelerating air')
@@ -215,7 +231,7 @@ class Scenario:
 
     name: Annotated[str, Field(min_length=1)]
     duration_s: Annotated[Real, Field(gt=0, le=86_400)]
-    seed: Annotated[int, Field(ge=0, lt=2**63)]
+    seed: Annotated[Integer, Field(ge=0, lt=2**63)]
     initial_state: InitialState
     trajectory: Trajectory
     vehicle: str = 'default'
@@ -230,6 +246,23 @@ class Scenario:
             if names.count(name) > 1 or name == 'initial':
                 raise ValueError(f'disturbance name {name!r} is used twice or reserved; names must be '
                                  "unique and not 'initial'")
+        winds = [event for event in self.disturbances if isinstance(event, Wind)]
+        for event in winds:                  # the total is largest at some window's start
+            overlapping = [w for w in winds if w.start_s <= event.start_s < w.end_s]
+            total = sum(w.peak_speed_m_s for w in overlapping)
+            if len(overlapping) > 1 and total > MAX_WIND_M_S:
+                raise ValueError(f'wind events {", ".join(w.name for w in overlapping)} overlap at '
+                                 f'{event.start_s} s with up to {total:.1f} m/s together; at most '
+                                 f'{MAX_WIND_M_S} m/s (the limit of one event) is allowed')
+
+    def check_events_inside(self) -> None:
+        """ConfigError unless every disturbance lies inside [0, duration_s] (checked on the file
+        as written: a shorter `--duration` may cut events off)."""
+        for index, event in enumerate(self.disturbances):
+            if event.end_s > self.duration_s:
+                raise ConfigError(f'disturbances[{index}] ({event.name}): [{event.start_s}, '
+                                  f'{event.end_s}] s is not inside the scenario (duration_s '
+                                  f'{self.duration_s} s)')
 
     @property
     def steps(self) -> int:
@@ -260,9 +293,15 @@ def load_scenario(name_or_path: str | Path = 'paper', **overrides: Any) -> Scena
     fields (e.g. `duration_s`, `seed`) and are validated like the file."""
     path = packaged_or_path(name_or_path, 'airship_model', 'scenarios')
     data = _anchor_paths(read_yaml(path), path.parent)
+    as_written = validate(Scenario, data, str(path))
+    try:
+        as_written.check_events_inside()
+    except ConfigError as exc:
+        raise ConfigError(f'{path}: {exc}') from None
     if isinstance(data, dict):
         data.update(overrides)
-    scenario = validate(Scenario, data, str(path))
+    scenario = validate(Scenario, data, str(path) if not overrides else
+                        f'{path} with {", ".join(f"{k}={v!r}" for k, v in overrides.items())}')
     try:
         scenario.load_vehicle()
     except ConfigError as exc:

@@ -334,8 +334,8 @@ class NodeRuntime(Node):
         self.safe = True
         if entering:
             self.get_logger().error(f'no input for {silent_s:.2f} s: safe command')
-        if entering or self.diagnostics.due(now):
-            self._report(now, level=2, message=f'no input for {silent_s:.2f} s: safe command')
+        self._report(now, force=entering, level=2,          # at once, then once a period
+                     message=f'no input for {silent_s:.2f} s: safe command')
 
     def _report_stall(self) -> None:
         waited_s = time.monotonic() - self._last_progress

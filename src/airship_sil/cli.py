@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import time
-from collections.abc import Iterator, Sequence
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import NoReturn
@@ -19,7 +21,7 @@ from rich.table import Table
 
 from airship_controller.smc import load_controller_config
 from airship_controller.trajectory import make_trajectory
-from airship_estimator.ukf import load_observer_config
+from airship_estimator.ukf import ObserverDivergedError, load_observer_config
 from airship_model.config import ConfigError
 from airship_model.scenario import Scenario, load_scenario
 from airship_msgs import contract
@@ -29,7 +31,7 @@ from airship_sil.bag import BagError
 from airship_sil.graph import STALL_TIMEOUT_S, GraphError
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
-from airship_sil.rundir import default_run_directory, write_metrics, write_run_record
+from airship_sil.rundir import default_run_directory, mark_run, write_metrics, write_run_record
 from airship_sim.plant import Plant, PlantDivergedError
 
 
@@ -42,6 +44,10 @@ class Interrupted(Exception):
         self.kind, self.log, self.killed = kind, log, killed
 
 
+#: Memory a run needs per step (bytes): one RunLog (109 float64 signals) per controller, and
+#: for a graph run the bag's messages while they are read (11 topics of CDR, measured ~3.2 kB).
+LOG_BYTES_PER_STEP = 109 * 8
+BAG_BYTES_PER_STEP = 4096
 REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
 
@@ -164,14 +170,17 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
         raise ConfigError('--source telemetry flies one controller: give --controller smc or usmc')
     kind = args.controller
     directory = out / kind
-    directory.mkdir(parents=True, exist_ok=True)
-    parameters = graph_parameters(args.scenario, scenario, load_observer_config(args.observer_params),
-                                  load_controller_config(args.controller_params, kind=kind),
+    observer_config = load_observer_config(args.observer_params)
+    controller_config = load_controller_config(args.controller_params, kind=kind)
+    parameters = graph_parameters(args.scenario, scenario, observer_config, controller_config,
                                   directory / 'bag', telemetry=True,
                                   watchdog_timeout_s=args.watchdog_timeout)
     for node in ('observer', 'trajectory_generator', 'recorder'):
         parameters[node]['odometry_qos'] = args.odometry_qos
     with domain(args) as domain_id:
+        write_run_record(out, scenario, {'observer': observer_config,
+                                         f'controller_{kind}': controller_config}, sys.argv)
+        directory.mkdir(parents=True)
         graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
                       domain_id, telemetry=True)
         print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
@@ -181,50 +190,108 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
             graph.run(timeout_s=args.duration)        # in telemetry, the duration ends it
         except KeyboardInterrupt:
             pass
+        except Exception as exc:
+            mark_run(out, f'failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}')
+            raise
+    mark_run(out, 'complete')
     print(f'run directory: {out} (bag: {directory / "bag"})')
     return 0
 
 
+def run_directory(args: argparse.Namespace, scenario: Scenario) -> Path:
+    """`--out`, or runs/<scenario>-<UTC time>; ConfigError if it exists and is not empty (a
+    run never writes over another)."""
+    out = Path(args.out) if args.out else default_run_directory(scenario)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ConfigError(f'--out {out}: exists and is not empty; give a new directory')
+    return out
+
+
+def preflight(scenario: Scenario, source: str, runs: int, graph: bool) -> None:
+    """What can be known to fail before anything is written: the initial trim, and the memory
+    `runs` logs of the scenario need (ConfigError; `source`: the scenario's name or path)."""
+    from airship_model import model
+    from airship_sim.trim import level_flight_trim
+
+    try:
+        level_flight_trim(model.plant_params(scenario.load_vehicle()),
+                          scenario.initial_state.speed_m_s)
+    except ConfigError as exc:
+        raise ConfigError(f'{source}: {exc}') from None
+    per_step = runs * LOG_BYTES_PER_STEP + (BAG_BYTES_PER_STEP if graph else 0)
+    needed, available = scenario.steps * per_step, available_memory_bytes()
+    if available is not None and needed > 0.8 * available:
+        raise ConfigError(f'{source}: duration_s {scenario.duration_s:g}: {scenario.steps} steps '
+                          f'need about {needed / 2**30:.1f} GiB, and {available / 2**30:.1f} GiB '
+                          'are free; give a shorter --duration')
+
+
+def available_memory_bytes() -> int | None:
+    """MemAvailable of /proc/meminfo (None where there is none)."""
+    try:
+        for line in Path('/proc/meminfo').read_text().splitlines():
+            if line.startswith('MemAvailable:'):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
-    """Fly the scenario closed loop for the chosen controllers; write the run directory."""
+    """Fly the scenario closed loop for the chosen controllers; write the run directory. Bad
+    input is refused before anything is written; a run that fails or is interrupted leaves
+    its directory with `status` in run.json saying so."""
     if args.source == 'telemetry':
         scenario = load_scenario(args.scenario)
-        out = Path(args.out) if args.out else default_run_directory(scenario)
-        write_run_record(out, scenario, {}, sys.argv)
+        out = run_directory(args, scenario)
         return run_telemetry(args, scenario, out)
     scenario = _scenario_from(args)
-    out = Path(args.out) if args.out else default_run_directory(scenario)
+    out = run_directory(args, scenario)
     observer_config = load_observer_config(args.observer_params)
     controller_configs = {kind: load_controller_config(args.controller_params, kind=kind)
                           for kind in CONTROLLERS[args.controller]}
+    preflight(scenario, args.scenario, len(controller_configs), graph=not args.in_process)
     parameters = {'observer': observer_config, **{f'controller_{kind}': config
                                                   for kind, config in controller_configs.items()}}
-    write_run_record(out, scenario, parameters, sys.argv)
     console = Console(stderr=True)
     logs: dict[str, RunLog] = {}
     columns = (TextColumn('{task.description}'), BarColumn(), TextColumn('{task.fields[status]}'),
                TimeRemainingColumn())
-    try:
-        with Progress(*columns, console=console, disable=args.quiet) as progress, \
-                domain(args) as domain_id:
-            fly(args, scenario, out, observer_config, controller_configs, progress, domain_id, logs)
-    except Interrupted as interrupted:
-        if interrupted.log is not None and len(interrupted.log['t']):
-            logs[interrupted.kind] = interrupted.log
-        flown = {kind: f'{float(log["t"][-1, 0]) + scenario.step_s:.2f} s' for kind, log in logs.items()}
-        killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
-        if logs:
-            metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
-            print(f'airship-sil: interrupted during {interrupted.kind.upper()}: bags closed, '
-                  f'metrics of the part flown ({", ".join(f"{k} {v}" for k, v in flown.items())}) '
-                  f'in {metrics}; `airship-sil analyse` makes the report{killed}', file=sys.stderr)
-        else:
-            print(f'airship-sil: interrupted before the first step{killed}', file=sys.stderr)
-        return 130
+    with domain(args) as domain_id:
+        write_run_record(out, scenario, parameters, sys.argv)
+        try:
+            with Progress(*columns, console=console, disable=args.quiet) as progress:
+                fly(args, scenario, out, observer_config, controller_configs, progress,
+                    domain_id, logs)
+        except Interrupted as interrupted:
+            mark_run(out, 'interrupted')
+            return report_interruption(interrupted, scenario, out, logs)
+        except Exception as exc:
+            mark_run(out, f'failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}')
+            raise
     analysis = write_analysis(scenario, logs, out)
+    mark_run(out, 'complete')
     Console().print(summary_table(analysis.document))
     print(f'run directory: {out} (metrics: {analysis.metrics.name}, report: {analysis.report.name})')
     return 0
+
+
+def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
+                        logs: dict[str, RunLog]) -> int:
+    """Write the metrics of the part flown, say so in one line; exit code 130."""
+    if interrupted.log is not None and len(interrupted.log['t']):
+        logs[interrupted.kind] = interrupted.log
+    flown = ', '.join(f'{kind} {float(log["t"][-1, 0]) + scenario.step_s:.2f} s'
+                      for kind, log in logs.items())
+    killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
+    if logs:
+        metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
+        print(f'airship-sil: interrupted during {interrupted.kind.upper()}: bags closed, metrics '
+              f'of the part flown ({flown}) in {metrics}; `airship-sil analyse` makes the '
+              f'report{killed}', file=sys.stderr)
+    else:
+        print(f'airship-sil: interrupted before the first step{killed}', file=sys.stderr)
+    return 130
 
 
 def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config: object,
@@ -305,13 +372,60 @@ def replay_bag(args: argparse.Namespace) -> int:
     return 0
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a bad flag is one line (`airship-sil: error: ...`) and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f'airship-sil: error: {message} (see {self.prog} --help)', file=sys.stderr)
+        raise SystemExit(2)
+
+
+def seconds(most: float) -> Callable[[str], float]:
+    """An argparse type: a finite number of seconds in (0, most]."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not a number of seconds') from None
+        if not (math.isfinite(value) and 0.0 < value <= most):
+            raise argparse.ArgumentTypeError(f'{text}: allowed: 0 < s <= {most:g}')
+        return value
+    return parse
+
+
+def seed(text: str) -> int:
+    """An argparse type: a seed, an integer in [0, 2**63)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f'{text}: allowed: 0 <= seed < 2**63')
+    return value
+
+
+def domain_id(text: str) -> int:
+    """An argparse type: a ROS domain id that Fast DDS can use."""
+    from airship_sil.graph import DOMAIN_ID_RANGE
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+    low, high = DOMAIN_ID_RANGE
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f'{text}: allowed: {low} to {high}')
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog='airship-sil', description=__doc__)
-    commands = parser.add_subparsers(dest='command', required=True)
+    parser = OneLineParser(prog='airship-sil', description=__doc__)
+    parser.add_argument('--debug', action='store_true', help='show the traceback of an error')
+    commands = parser.add_subparsers(dest='command', required=True, parser_class=OneLineParser)
     plant_demo = commands.add_parser('demo', help='fly a scenario open loop (plant only)')
     plant_demo.add_argument('--scenario', default='paper', help='packaged name or YAML path')
-    plant_demo.add_argument('--duration', type=float, help='override duration_s, s')
-    plant_demo.add_argument('--seed', type=int, help='override the seed')
+    plant_demo.add_argument('--duration', type=seconds(86_400), help='override duration_s, s')
+    plant_demo.add_argument('--seed', type=seed, help='override the seed')
     plant_demo.set_defaults(handler=demo)
     closed_loop = commands.add_parser('run', help='fly a scenario closed loop with SMC and/or USMC')
     closed_loop.add_argument('--in-process', action='store_true',
@@ -320,24 +434,24 @@ def build_parser() -> argparse.ArgumentParser:
                              help='the four nodes of the loop in one process (EventsExecutor)')
     closed_loop.add_argument('--realtime', action='store_true',
                              help='pace the simulator by the wall clock (default: lockstep)')
-    closed_loop.add_argument('--domain-id', type=int,
+    closed_loop.add_argument('--domain-id', type=domain_id,
                              help='ROS domain id of the graph (default: from the process id)')
     closed_loop.add_argument('--source', choices=('simulator', 'telemetry'), default='simulator',
                              help='telemetry: no simulator; odometry from a real vehicle')
     closed_loop.add_argument('--odometry-qos', choices=('sensor_data', 'lockstep'),
                              default='sensor_data', help='telemetry: QoS of the odometry input')
-    closed_loop.add_argument('--watchdog-timeout', type=float, default=0.5,
+    closed_loop.add_argument('--watchdog-timeout', type=seconds(60), default=0.5,
                              help='telemetry: safe command after this long without odometry, s')
-    closed_loop.add_argument('--stall-timeout', type=float, default=STALL_TIMEOUT_S,
+    closed_loop.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
                         help='stop the graph when sim time stands still this long, s '
                              f'(default {STALL_TIMEOUT_S:g})')
-    closed_loop.add_argument('--timeout', type=float,
+    closed_loop.add_argument('--timeout', type=seconds(7 * 86_400),
                              help='stop the graph if it has not finished after this many s')
     closed_loop.add_argument('--controller', choices=sorted(CONTROLLERS), default='both')
     closed_loop.add_argument('--scenario', default='paper', help='packaged name or YAML path')
-    closed_loop.add_argument('--duration', type=float,
+    closed_loop.add_argument('--duration', type=seconds(86_400),
                              help='override duration_s, s (telemetry: wall time to run)')
-    closed_loop.add_argument('--seed', type=int, help='override the seed')
+    closed_loop.add_argument('--seed', type=seed, help='override the seed')
     closed_loop.add_argument('--out', help='run directory (default runs/<scenario>-<UTC time>)')
     closed_loop.add_argument('--controller-params', help='ROS parameter file of the controller')
     closed_loop.add_argument('--observer-params', help='ROS parameter file of the observer')
@@ -352,11 +466,11 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--controller', choices=('smc', 'usmc'),
                         help='controller to replay through (default: the recorded one)')
     replay.add_argument('--out', help='output directory (default: next to the bag)')
-    replay.add_argument('--domain-id', type=int, help='ROS domain id (default: from the process id)')
-    replay.add_argument('--stall-timeout', type=float, default=STALL_TIMEOUT_S,
+    replay.add_argument('--domain-id', type=domain_id, help='ROS domain id (default: from the process id)')
+    replay.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
                         help='stop the graph when sim time stands still this long, s '
                              f'(default {STALL_TIMEOUT_S:g})')
-    replay.add_argument('--timeout', type=float, help='stop if not done after this many s')
+    replay.add_argument('--timeout', type=seconds(7 * 86_400), help='stop if not done after this many s')
     replay.add_argument('--controller-params', help='ROS parameter file of the controller')
     replay.add_argument('--observer-params', help='ROS parameter file of the observer')
     replay.set_defaults(handler=replay_bag)
@@ -369,20 +483,40 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; configuration and model errors are reported in one line, exit code 2."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exit_:                 # --help (0) or a bad flag (2, said in one line)
+        return int(exit_.code or 0)
     for signum in (signal.SIGINT, signal.SIGTERM):   # also when started with SIGINT ignored
         signal.signal(signum, signal.default_int_handler)        # stop the graph as on Ctrl-C
     try:
         return int(args.handler(args))
-    except (ConfigError, PlantDivergedError, BagError) as exc:
-        print(f'airship-sil: error: {exc}', file=sys.stderr)
-        return 2
-    except GraphError as exc:
-        print(f'airship-sil: error: {exc}', file=sys.stderr)
-        return exc.exit_code
     except KeyboardInterrupt:
         print('airship-sil: interrupted', file=sys.stderr)
         return 130
+    except Exception as exc:
+        if args.debug:
+            traceback.print_exc()
+        message, code = failure(exc)
+        print(f'airship-sil: error: {message}', file=sys.stderr)
+        return code
+
+
+def failure(exc: Exception) -> tuple[str, int]:
+    """One line and an exit code for an error: 2 for bad input, 1 for a run that failed."""
+    if isinstance(exc, (ConfigError, BagError)):
+        return str(exc), 2
+    if isinstance(exc, GraphError):
+        return str(exc), exc.exit_code
+    if isinstance(exc, (PlantDivergedError, ObserverDivergedError)):
+        return f'the run failed: {exc}', 1
+    if isinstance(exc, OSError):                  # a full disk, a folder one may not write to
+        where = f'{exc.filename}: ' if exc.filename else ''
+        return f'{where}{exc.strerror or exc}', 1
+    if isinstance(exc, MemoryError):
+        return 'out of memory (give a shorter --duration)', 1
+    first = str(exc).splitlines()[0] if str(exc) else ''
+    return f'internal error: {type(exc).__name__}: {first} (run with --debug for the traceback)', 1
 
 
 def console() -> NoReturn:

@@ -278,9 +278,9 @@ class Graph:
                 code = dead.popen.returncode
                 if code == 2:                      # it refused its parameters or the domain
                     raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
-                raise GraphError(f'node {dead.name} exited with code {code}; '
-                                 f'the graph was stopped. Last lines of {dead.log_path}:\n'
-                                 f'{dead.last_lines()}')
+                raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
+                                 f'stopped; the last line of its log {dead.log_path}: '
+                                 f'{dead.error_line()}')
             if self.listener is not None and self.source is not None:
                 self.listener.poll(timeout_s=0.0, callbacks=50)
                 source = self.listener.recent(self.source, 2 * STALL_REPORT_S)
@@ -307,8 +307,8 @@ class Graph:
                 return time.monotonic() - start
             if timeout_s is not None and time.monotonic() - start > timeout_s:
                 self.stop(grace_s=1.5)
-                raise GraphError(f'the graph did not finish within {timeout_s:.0f} s; '
-                                 f'{owner.name} log:\n{owner.last_lines()}')
+                raise GraphError(f'the graph did not finish within {timeout_s:.0f} s (--timeout); '
+                                 f'the last line of the {owner.name} log: {owner.error_line()}')
             if progress is not None:
                 progress()
             time.sleep(0.05)

@@ -52,6 +52,7 @@ def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, 
     nodes = {node: {'ros__parameters': plain(config)} for node, config in parameters.items()}
     (directory / 'parameters.yaml').write_text(yaml.safe_dump(nodes, sort_keys=False))
     record = {
+        'status': 'running',
         'scenario': scenario.name,
         'seed': scenario.seed,
         'revision': project_revision(),
@@ -79,6 +80,14 @@ def strict_json(document: Any, path: str = '', not_computed: list[str] | None = 
     return document
 
 
+def mark_run(directory: Path, status: str) -> None:
+    """Set `status` in run.json: running, complete, interrupted or `failed: <reason>`."""
+    path = directory / 'run.json'
+    record = json.loads(path.read_text())
+    record.update(status=status, ended_utc=datetime.now(timezone.utc).isoformat(timespec='seconds'))
+    path.write_text(json.dumps(record, indent=2) + '\n')
+
+
 def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
     """Write metrics.json, strict JSON: a figure that could not be computed is null and listed
     under `not_computed`; its path."""
@@ -90,5 +99,5 @@ def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
     return path
 
 
-__all__ = ['default_run_directory', 'plain', 'project_revision', 'strict_json', 'write_metrics',
+__all__ = ['default_run_directory', 'mark_run', 'plain', 'project_revision', 'strict_json', 'write_metrics',
            'write_run_record']

@@ -8,6 +8,7 @@ import numpy as np
 from scipy.optimize import fsolve
 
 from airship_model import model
+from airship_model.config import ConfigError
 
 #: Below this airspeed the surfaces have no authority: trim is rest with zero input, m/s.
 HOVER_SPEED_M_S = 0.1
@@ -44,7 +45,8 @@ def level_flight_trim(params: np.void, speed_m_s: float) -> Trim:
     """Solve X = Z = M = 0 for (T, de, theta) in level flight at `speed_m_s` through still air.
 
     Level flight means the velocity is horizontal: body u = V cos(theta), w = V sin(theta), so
-    alpha = theta. Raises `ValueError` when no trim exists within the actuator limits.
+    alpha = theta. Raises `ConfigError` (the scenario asks for a flight the vehicle cannot make)
+    when no trim exists within the actuator limits.
     """
     if speed_m_s < HOVER_SPEED_M_S:
         return Trim(speed_m_s, 0.0, 0.0, 0.0)
@@ -61,7 +63,7 @@ def level_flight_trim(params: np.void, speed_m_s: float) -> Trim:
     limits_ok = (params['u_min'][0] <= trim.thrust_N <= params['u_max'][0]
                  and params['u_min'][2] <= trim.elevator <= params['u_max'][2])
     if converged != 1 or not limits_ok:
-        raise ValueError(f'no level-flight trim at {speed_m_s} m/s within the actuator limits '
-                         f'(T = {trim.thrust_N:.3g} N, de = {np.degrees(trim.elevator):.3g} deg; '
-                         f'{message})')
+        raise ConfigError(f'initial_state.speed_m_s: no level-flight trim at {speed_m_s} m/s '
+                          f'within the actuator limits (T = {trim.thrust_N:.3g} N, de = '
+                          f'{np.degrees(trim.elevator):.3g} deg; {message.strip()})')
     return trim

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from airship_estimator.ukf import (
+    MAX_CONSECUTIVE_RESETS,
     LumpedUncertaintyObserver,
+    ObserverDivergedError,
     load_observer_config,
     observer_transition,
 )
@@ -114,3 +116,22 @@ def test_inconsistent_odometry_never_raises(vehicle: Vehicle) -> None:
         estimate = observer.observe(round(k * STEP * 1e9), eta, nu, np.full(12, 1e-3))
     assert np.all(np.isfinite(estimate.lumped_uncertainty))
     assert np.linalg.eigvalsh(observer.filter.P)[0] > 0
+
+
+def test_resets_on_every_sample_end_the_run_loudly(vehicle: Vehicle) -> None:
+    observer = LumpedUncertaintyObserver(vehicle, load_observer_config())
+    observer.command(np.array([3.7, 0.0, 0.1, 0.1, 0.0, 0.0]))
+    eta = np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0])
+    nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    observer.observe(0, eta, nu)
+    for k in range(1, MAX_CONSECUTIVE_RESETS):       # one reset short of the limit: counted
+        observer.filter.P[0, 0] = -1.0
+        observer.observe(round(k * STEP * 1e9), eta, nu)
+    assert observer.covariance_resets == MAX_CONSECUTIVE_RESETS - 1
+    observer.observe(round(MAX_CONSECUTIVE_RESETS * STEP * 1e9), eta, nu)   # a good one: reset
+    for k in range(MAX_CONSECUTIVE_RESETS + 1, 2 * MAX_CONSECUTIVE_RESETS):
+        observer.filter.P[0, 0] = -1.0
+        observer.observe(round(k * STEP * 1e9), eta, nu)
+    observer.filter.P[0, 0] = -1.0
+    with pytest.raises(ObserverDivergedError, match=f'{MAX_CONSECUTIVE_RESETS} odometry samples in a row'):
+        observer.observe(round(2 * MAX_CONSECUTIVE_RESETS * STEP * 1e9), eta, nu)

@@ -38,7 +38,7 @@ def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> No
         graph.wait(timeout_s=60)
     assert time.monotonic() - killed <= 2.5           # 2 s to stop, plus one 50 ms poll
     assert all(process.popen.poll() is not None for process in graph.processes.values())
-    assert 'Last lines of' in str(error.value)
+    assert 'the last line of its log' in str(error.value) and '\n' not in str(error.value)
     with Reader(graph.directory / 'bag') as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts[contract.ODOM.resolved()] >= 500     # at least the first second

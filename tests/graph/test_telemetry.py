@@ -186,6 +186,14 @@ def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> Non
             'rejected_wrong_frame': '1', 'rejected_stamp_not_increasing': '1'}
         assert observer.level == b'\x01'
         assert [m for t, m in vehicle.commands if t > spoilt + 2.0 and m.thrust > 0.0]
+
+        clean = time.monotonic()              # no rejection for a whole diagnostics period:
+        while time.monotonic() - clean < 6.0:     # the level is OK again
+            vehicle.feed(0.5)
+            later = vehicle.status('observer', clean)
+            if later and later[-1].level == b'\x00':
+                break
+        assert later and later[-1].level == b'\x00', [(s.level, s.message) for s in later]
     finally:
         vehicle.close()
         graph.stop()

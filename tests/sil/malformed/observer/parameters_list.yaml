@@ -1,0 +1,5 @@
+# Malformed on purpose: ros__parameters as a list.
+# expect: ros__parameters
+observer:
+  ros__parameters:
+    - alpha: 1.0

@@ -1,0 +1,2 @@
+# Malformed on purpose: an empty document.
+# expect: mapping

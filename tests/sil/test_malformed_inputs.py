@@ -1,0 +1,107 @@
+"""A corpus of malformed inputs: each is refused with exit code 2 and one line that names the
+field, without a traceback, and nothing is written (no run directory).
+
+The files are under `malformed/`, one folder per kind (scenario, vehicle, observer and
+controller parameter files); each says in its second line what the error must name
+(`# expect: ...`). Flags are listed below.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from airship_sil.cli import main
+
+CORPUS = Path(__file__).with_name('malformed')
+PAPER = Path(__file__).parents[2] / 'src' / 'airship_model' / 'scenarios' / 'paper.yaml'
+
+
+def expectation(path: Path) -> str:
+    """The `# expect:` text of a corpus file (binary files: from the name)."""
+    if path.stem == 'binary':
+        return 'not a text file'
+    match = re.search(rb'^# expect: (.*)$', path.read_bytes(), flags=re.M)
+    assert match, f'{path}: no "# expect:" line'
+    return match.group(1).decode()
+
+
+def refused(argv: list[str], out: Path, expected: str, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(['run', '--in-process', '--quiet', '--out', str(out), *argv])
+    captured = capsys.readouterr()
+    assert code == 2, (argv, captured.err)
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith('airship-sil: error: ') and 'Traceback' not in captured.err
+    assert expected in lines[0], (expected, lines[0])
+    assert not out.exists(), f'{out} was written'
+
+
+def corpus(kind: str) -> list[Path]:
+    return sorted((CORPUS / kind).glob('*.yaml'))
+
+
+def test_the_corpus_has_at_least_40_files() -> None:
+    assert sum(len(corpus(kind)) for kind in ('scenarios', 'vehicles', 'observer', 'controller')) >= 40
+
+
+@pytest.mark.parametrize('path', corpus('scenarios'), ids=lambda p: p.stem)
+def test_malformed_scenario(path: Path, tmp_path: Path, capsys) -> None:
+    refused(['--scenario', str(path)], tmp_path / 'run', expectation(path), capsys)
+
+
+@pytest.mark.parametrize('path', corpus('vehicles'), ids=lambda p: p.stem)
+def test_malformed_vehicle(path: Path, tmp_path: Path, capsys) -> None:
+    scenario = tmp_path / 'scenario.yaml'
+    scenario.write_text(PAPER.read_text().replace('vehicle: default', f'vehicle: {path}'))
+    refused(['--scenario', str(scenario)], tmp_path / 'run', expectation(path), capsys)
+
+
+@pytest.mark.parametrize('path', corpus('observer'), ids=lambda p: p.stem)
+def test_malformed_observer_parameters(path: Path, tmp_path: Path, capsys) -> None:
+    refused(['--observer-params', str(path), '--duration', '1'], tmp_path / 'run',
+            expectation(path), capsys)
+
+
+@pytest.mark.parametrize('path', corpus('controller'), ids=lambda p: p.stem)
+def test_malformed_controller_parameters(path: Path, tmp_path: Path, capsys) -> None:
+    refused(['--controller-params', str(path), '--duration', '1'], tmp_path / 'run',
+            expectation(path), capsys)
+
+
+FLAGS = {
+    'duration_nan': (['--duration', 'nan'], '--duration'),
+    'duration_inf': (['--duration', 'inf'], '--duration'),
+    'duration_negative': (['--duration', '-5'], '--duration'),
+    'duration_text': (['--duration', 'ten'], '--duration'),
+    'seed_negative': (['--seed', '-1'], '--seed'),
+    'seed_fraction': (['--seed', '1.5'], '--seed'),
+    'domain_id_negative': (['--domain-id', '-1'], '--domain-id'),
+    'domain_id_300': (['--domain-id', '300'], '--domain-id'),
+    'stall_timeout_zero': (['--stall-timeout', '0'], '--stall-timeout'),
+    'timeout_nan': (['--timeout', 'nan'], '--timeout'),
+    'watchdog_timeout_inf': (['--watchdog-timeout', 'inf'], '--watchdog-timeout'),
+    'unknown_flag': (['--speed', '3'], '--speed'),
+    'controller_unknown': (['--controller', 'pid'], '--controller'),
+    'scenario_missing': (['--scenario', 'no_such.yaml'], 'no_such.yaml'),
+    'telemetry_with_both': (['--source', 'telemetry'], '--controller'),
+}
+
+
+@pytest.mark.parametrize('case', sorted(FLAGS))
+def test_malformed_flags(case: str, tmp_path: Path, capsys) -> None:
+    argv, expected = FLAGS[case]
+    refused(argv, tmp_path / 'run', expected, capsys)
+
+
+def test_an_existing_run_directory_is_refused_and_kept(tmp_path: Path, capsys) -> None:
+    out = tmp_path / 'run'
+    out.mkdir()
+    (out / 'run.json').write_text('{"the": "first run"}\n')
+    code = main(['run', '--in-process', '--quiet', '--duration', '1', '--out', str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and 'exists and is not empty' in err and err.count('\n') == 1
+    assert (out / 'run.json').read_text() == '{"the": "first run"}\n'
+    assert sorted(p.name for p in out.iterdir()) == ['run.json']
