@@ -11,6 +11,8 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
+
 from airship_controller.trajectory import make_trajectory
 from airship_model.config import ConfigError
 from airship_model.scenario import Scenario, load_scenario
@@ -33,16 +35,42 @@ class Analysis:
     notes: list[str]
 
 
-def bag_scenario(bag: Path) -> Scenario:
-    """The scenario a bag was recorded with, from its metadata."""
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+def bag_scenario(bag: Path, directory: Path) -> tuple[Scenario, Path]:
+    """The scenario a bag was flown with, and the file it is now in: the resolved scenario and
+    vehicle (and waypoints) the bag carries, written into `directory` (`scenario.yaml`,
+    `vehicle.yaml`), so that neither a moved nor an edited scenario file matters. Bags
+    recorded before they carried it are loaded from the path they name."""
     run = bag_metadata(bag)
+    if 'resolved_scenario' in run:
+        try:
+            data = dict(run['resolved_scenario'])
+            directory.mkdir(parents=True, exist_ok=True)
+            (directory / 'vehicle.yaml').write_text(run['vehicle_yaml'])
+            data['vehicle'] = 'vehicle.yaml'
+            if 'waypoints_csv' in run:
+                (directory / 'waypoints.csv').write_text(run['waypoints_csv'])
+                data['trajectory'] = {**data['trajectory'], 'file': 'waypoints.csv'}
+            # As a file it must hold its events; the time flown is the bag's duration_s.
+            events_end = max((event['end_s'] for event in data.get('disturbances', [])), default=0.0)
+            data['duration_s'] = max(float(data['duration_s']), float(events_end))
+            path = directory / 'scenario.yaml'
+            path.write_text(f'# The scenario the bag {bag} carries; the run flew '
+                            f'{run["duration_s"]} s of it.\n' + yaml.safe_dump(data, sort_keys=False))
+            return load_scenario(path, duration_s=run['duration_s'], seed=run['seed']), path
+        except (ConfigError, KeyError, TypeError, AttributeError) as exc:
+            raise BagError(f'{bag}: the scenario it carries cannot be loaded: {exc}') from None
     if 'scenario_source' not in run:
         raise BagError(f'{bag}: its metadata does not say which scenario was flown '
                        '(not recorded by airship-sil run?)')
     try:
-        return load_scenario(run['scenario_source'], duration_s=run['duration_s'], seed=run['seed'])
-    except ConfigError as exc:
+        scenario = load_scenario(run['scenario_source'], duration_s=run['duration_s'],
+                                 seed=run['seed'])
+    except (ConfigError, KeyError, TypeError) as exc:
         raise BagError(f'{bag}: the scenario it was recorded with cannot be loaded: {exc}') from None
+    return scenario, Path(run['scenario_source'])
 
 
 def write_analysis(scenario: Scenario, runs: dict[str, RunLog], out: Path,
@@ -67,17 +95,30 @@ def readable(bag: Path, out: Path, notes: list[str]) -> Path:
     bag = Path(bag)
     if not bag.is_dir():
         raise BagError(f'{bag}: no such bag directory')
-    if (bag / 'metadata.yaml').is_file():
+    files = sorted(bag.glob('*.mcap'))
+    if not files:
+        raise BagError(f'{bag}: not a bag (no .mcap file)')
+    closed = (bag / 'metadata.yaml').is_file()
+    if closed and _ends_with_magic(files[0]):
         return bag
-    if not any(bag.glob('*.mcap')):
-        raise BagError(f'{bag}: not a bag (no metadata.yaml and no .mcap file)')
     target = out / 'recovered' / bag.parent.name / bag.name
     if target.exists():
         shutil.rmtree(target)
     recovery = recover(bag, target)
-    notes.append(f'{bag}: no metadata.yaml (recorder killed?); recovered {recovery.total} '
-                 f'messages, the stream ended with {recovery.ended_by}; steps after it are lost')
+    why = 'its MCAP file is cut short' if closed else 'no metadata.yaml (recorder killed?)'
+    notes.append(f'{bag}: {why}; recovered {recovery.total} messages, the stream ended with '
+                 f'{recovery.ended_by}; steps after it are lost')
     return target
+
+
+def _ends_with_magic(path: Path) -> bool:
+    """Whether an MCAP file ends with its closing magic (it was written to the end)."""
+    with path.open('rb') as stream:
+        size = stream.seek(0, 2)
+        if size < 16:
+            return False
+        stream.seek(size - 8)
+        return stream.read(8) == MCAP_MAGIC
 
 
 def analyse(bags: list[Path], out: Path) -> Analysis:
@@ -86,13 +127,14 @@ def analyse(bags: list[Path], out: Path) -> Analysis:
         raise BagError('no bag given')
     notes: list[str] = []
     bags = [readable(bag, out, notes) for bag in bags]
-    scenario = bag_scenario(bags[0])
+    scenario, _ = bag_scenario(bags[0], out / 'flown')
     observation_points = make_trajectory(scenario.trajectory).observation_points
     runs: dict[str, RunLog] = {}
     for bag in bags:
         log = read_run(bag, observation_points)
         if log.controller in runs:
             raise BagError(f'{bag}: a second run of controller {log.controller}')
+        notes.extend(f'{bag}: {damage}' for damage in log.extra.get('damaged_chunks', []))
         steps = len(log['t'])
         expected = round(scenario.duration_s / scenario.step_s)
         if steps < expected:

@@ -9,21 +9,31 @@ a message's sim time is read from its first eight bytes after the CDR encapsulat
 
 from __future__ import annotations
 
+import base64
 import json
 import sys
+import zlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
-from airship_msgs.codec import CodecError, decode_tree, message_class, stamp_ns
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from airship_msgs.codec import CodecError, decode_tree, message_class
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from rosbags.interfaces import Connection, MessageDefinitionFormat
+from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from airship_msgs import contract, convert
+from airship_sil.chunks import ChunkError, read_topics
 from airship_sil.loop import SIGNALS, SOURCES_OF_SIGNALS, RunLog, wrap_pose_angles
 
+#: Uncompressed size at which the writer closes a chunk (bytes); the recorder also closes one
+#: every flush period.
+CHUNK_BYTES = 1 << 20
 #: Where the interface package installs its .msg files (under the environment's prefix).
 MSG_DIRECTORY = Path(sys.prefix) / 'share' / 'airship_msgs' / 'msg'
 
@@ -37,13 +47,64 @@ def typestore() -> Typestore:
     return store
 
 
+class ChunkedMcapStorage:
+    """rosbags' storage-writer protocol on the `mcap` library's writer: chunks of up to 1 MiB
+    compressed with zstd (as rosbag2's own MCAP presets do), a CRC of every chunk and of the
+    data section, message indexes and a summary. rosbags' own MCAP writer leaves chunks
+    uncompressed and every CRC 0."""
+
+    def __init__(self, path: Path, compression: CompressionMode) -> None:
+        del compression                      # compression is the storage's: always zstd chunks
+        self.path = path / f'{path.name}.mcap'
+        self._file = self.path.open('xb')
+        self._mcap = McapWriter(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD,
+                                enable_crcs=True, enable_data_crcs=True)
+        self._mcap.start(profile='ros2', library='airship-sil')
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[int, int] = {}
+
+    def add_msgtype(self, connection: Connection) -> None:
+        encoding = 'ros2msg' if connection.msgdef.format == MessageDefinitionFormat.MSG else 'ros2idl'
+        self._schemas[connection.msgtype] = self._mcap.register_schema(
+            connection.msgtype, encoding, connection.msgdef.data.encode())
+
+    def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
+        self._channels[connection.id] = self._mcap.register_channel(
+            connection.topic, 'cdr', self._schemas[connection.msgtype],
+            {'offered_qos_profiles': offered_qos_profiles})
+
+    def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
+        self._mcap.add_message(self._channels[connection.id], timestamp, bytes(data), timestamp)
+
+    def flush(self) -> None:
+        """End the chunk in progress and push it to the file."""
+        self._mcap.flush()
+
+    def close(self, version: int, metadata: str) -> None:
+        del version
+        self._mcap.add_metadata('rosbag2', {'serialized_metadata': metadata})
+        self._mcap.finish()
+        self._file.close()
+
+    def abort(self) -> None:
+        self._file.close()
+
+
+class _Rosbag2Writer(Writer):
+    """rosbags' rosbag2 writer (metadata.yaml, connections, message definitions) on
+    ChunkedMcapStorage."""
+
+    STORAGE_PLUGINS = {StoragePlugin.MCAP: ChunkedMcapStorage}  # type: ignore[dict-item]
+
+
 class BagWriter:
-    """One rosbag2 bag (version 9, MCAP) with one connection per topic, flushable mid-run."""
+    """One rosbag2 bag (version 9, MCAP, zstd chunks with CRCs) with one connection per topic,
+    flushable mid-run."""
 
     def __init__(self, path: Path, topics: dict[str, str]) -> None:
         """Create the bag directory `path` (must not exist) with `topics`: name -> ROS type."""
         self.path = Path(path)
-        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer = _Rosbag2Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         store = typestore()
         self._connections = {name: self._writer.add_connection(name, type_name, typestore=store)
@@ -57,16 +118,16 @@ class BagWriter:
 
     def flush(self) -> None:
         """Close the pending MCAP chunk and push it to the file, so that a crash loses nothing
-        written before this call (rosbags otherwise holds up to 1 MiB in memory)."""
-        storage = self._writer.storage
-        if not storage.chunk.msgs:
-            return
-        storage.close_chunk()
-        storage.bio.flush()
+        written before this call (the writer otherwise holds up to a chunk in memory)."""
+        self._writer.storage.flush()
 
     def close(self, custom_data: dict[str, str] | None = None) -> None:
-        """Write the MCAP summary and metadata.yaml (with `custom_data`)."""
-        for key, value in (custom_data or {}).items():
+        """Write the MCAP summary and metadata.yaml (with `custom_data`; a run description
+        under RUN_METADATA_KEY is stored as `run_custom_data` splits it)."""
+        custom_data = dict(custom_data or {})
+        if RUN_METADATA_KEY in custom_data:
+            custom_data.update(run_custom_data(json.loads(custom_data.pop(RUN_METADATA_KEY))))
+        for key, value in custom_data.items():
             self._writer.set_custom_data(key, value)
         self._writer.close()
 
@@ -84,6 +145,25 @@ RUN_METADATA_KEY = 'airship_sil.run'
 RUN_METADATA_FILE = 'airship_sil_run.json'
 
 
+#: The custom-data key of what a bag carries to be self-contained (`resolved_*`, `*_yaml`,
+#: `*_csv`, `parameters`): JSON, zlib-compressed and base64-encoded, because rosbags writes
+#: custom data into metadata.yaml as plain scalars that escaped newlines do not survive.
+RESOLVED_KEY = 'airship_sil.resolved'
+#: The keys of a run description that go under RESOLVED_KEY.
+RESOLVED_FIELDS = ('resolved_scenario', 'vehicle_yaml', 'waypoints_csv', 'parameters')
+
+
+def run_custom_data(run: dict[str, Any]) -> dict[str, str]:
+    """A run description as bag custom data: the short fields as JSON under RUN_METADATA_KEY,
+    the resolved ones packed under RESOLVED_KEY."""
+    resolved = {key: run[key] for key in RESOLVED_FIELDS if key in run}
+    short = {key: value for key, value in run.items() if key not in RESOLVED_FIELDS}
+    data = {RUN_METADATA_KEY: json.dumps(short)}
+    if resolved:
+        data[RESOLVED_KEY] = base64.b64encode(zlib.compress(json.dumps(resolved).encode())).decode()
+    return data
+
+
 def bag_metadata(path: Path) -> dict[str, Any]:
     """The run description the runner stored with the bag ({} if none): from metadata.yaml, or
     from the recorder's start-up copy if the bag was never closed."""
@@ -94,9 +174,35 @@ def bag_metadata(path: Path) -> dict[str, Any]:
         return json.loads(early.read_text()) if early.is_file() else {}
     try:
         information = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
-        return json.loads((information.get('custom_data') or {}).get(RUN_METADATA_KEY, '{}'))
-    except (yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        custom = information.get('custom_data') or {}
+        run = json.loads(custom.get(RUN_METADATA_KEY, '{}'))
+        if RESOLVED_KEY in custom:
+            run.update(json.loads(zlib.decompress(base64.b64decode(custom[RESOLVED_KEY]))))
+        return run
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, zlib.error) as exc:
         raise BagError(f'{metadata}: unreadable bag metadata ({exc})') from None
+
+
+def mcap_file(path: Path) -> Path:
+    """The one MCAP file of the bag directory `path` (BagError otherwise)."""
+    files = sorted(Path(path).glob('*.mcap'))
+    if len(files) != 1:
+        raise BagError(f'{path}: {len(files)} .mcap files; a bag of this graph has one')
+    return files[0]
+
+
+def _controller(state: bytes) -> str:
+    """The controller (smc, usmc) a controller-state message names."""
+    return str(decode_tree(message_class(contract.CONTROLLER_STATE.type_name), state)['controller'])
+
+
+def _decoder(topic: contract.Topic) -> Callable[[str, np.ndarray], dict[str, np.ndarray]]:
+    """The chunk reader's decoder of one topic: its contract codec on the rows (for the
+    controller state, the codec of the controller its first row names: the layout differs)."""
+    if topic is contract.CONTROLLER_STATE:
+        return lambda _, rows: convert.topic_codec(topic, _controller(rows[0].tobytes())).decode_rows(rows)
+    codec = convert.topic_codec(topic)
+    return lambda _, rows: codec.decode_rows(rows)
 
 
 def read_run(path: Path, observation_points: dict[str, float],
@@ -104,54 +210,58 @@ def read_run(path: Path, observation_points: dict[str, float],
     """The signals of one recorded run, one row per step of truth/odom, in the cores' frames
     (converted back through the airship_msgs.convert functions the nodes use, one call per
     topic). Steps a topic lacks are NaN; `extra['missing_steps']` counts them per topic;
-    `extra['diagnostics']` holds the last /diagnostics values of each node."""
+    `extra['diagnostics']` holds the last /diagnostics values of each node;
+    `extra['damaged_chunks']` describes the chunks that failed their CRC (their messages are
+    missing steps)."""
+    names = {topic.resolved(namespace): topic for topic in contract.TOPICS}
+    # Every topic decoded in the read but the diagnostics (of no fixed layout).
+    decoders = {name: _decoder(topic) for name, topic in names.items()
+                if topic is not contract.DIAGNOSTICS}
     try:
-        reader = Reader(Path(path))
-        reader.open()
-    except Exception as exc:                                  # rosbags raises several kinds
-        raise BagError(f'{path}: cannot open the bag ({exc})') from exc
-    names = {topic.resolved(namespace): topic.name for topic in contract.TOPICS}
-    rows: dict[str, list[tuple[int, bytes]]] = {topic.name: [] for topic in contract.TOPICS}
-    try:                                        # one pass: rosbags scans every chunk per query
-        for connection, _, raw in reader.messages():
-            if connection.topic in names:
-                rows[names[connection.topic]].append((stamp_ns(raw), bytes(raw)))
-    except Exception as exc:                                  # rosbags raises several kinds
-        raise BagError(f'{path}: corrupt data ({exc})') from exc
-    finally:
-        reader.close()
-    truth = rows[contract.TRUTH_ODOM.name]
-    if not truth:
+        recording = read_topics(mcap_file(path), decoders)
+    except ChunkError as exc:
+        raise BagError(f'{exc} (a recorder killed mid-run? `airship-sil recover` reads it)') from None
+    except CodecError as exc:
+        raise BagError(f'{path}: {exc}') from None
+    except OSError as exc:
+        raise BagError(f'{path}: cannot read the bag ({exc.strerror})') from None
+    for name, type_name in recording.types.items():
+        if name in names and type_name != names[name].type_name:
+            raise BagError(f'{path}: {name} carries {type_name or "no schema"}, not '
+                           f'{names[name].type_name} (not a bag of this graph)')
+    messages = {topic.name: recording.topics.get(topic.resolved(namespace)) for topic in contract.TOPICS}
+    truth = messages[contract.TRUTH_ODOM.name]
+    if truth is None or not len(truth):
         raise BagError(f'{path}: no {contract.TRUTH_ODOM.resolved(namespace)} messages')
-    steps_ns = np.array([ns for ns, _ in truth], dtype=np.int64)
-    signals = {name: np.full((len(truth), width), np.nan) for name, width in SIGNALS.items()}
+    steps_ns = truth.stamps_ns
+    signals = {name: np.full((len(steps_ns), width), np.nan) for name, width in SIGNALS.items()}
     signals['t'][:, 0] = steps_ns / 1e9
-    states = rows[contract.CONTROLLER_STATE.name]
-    kind = (decode_tree(message_class(contract.CONTROLLER_STATE.type_name), states[0][1])['controller']
-            if states else 'unknown')
+    states = messages[contract.CONTROLLER_STATE.name]
+    kind = _controller(states.first) if states is not None and len(states) else 'unknown'
     missing: dict[str, int] = {}
     decoded: dict[str, tuple[np.ndarray, dict[str, np.ndarray]]] = {}
     for topic in contract.TOPICS:
+        items = messages[topic.name]
         if topic is contract.DIAGNOSTICS:
             continue
-        items = rows[topic.name]
-        stamps = np.array([ns for ns, _ in items], dtype=np.int64)
-        index = np.searchsorted(steps_ns, stamps)
-        known = (index < len(steps_ns)) & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == stamps)
-        missing[topic.name] = int(len(steps_ns) - len(np.unique(stamps[known])))   # repeats once
-        if items:
-            try:
-                arrays = convert.topic_codec(topic, kind).decode_many([raw for _, raw in items])
-            except CodecError as exc:
-                raise BagError(f'{path}: {topic.resolved(namespace)}: {exc}') from None
-            decoded[topic.name] = (index[known], {key: values[known] for key, values in arrays.items()})
+        topic_stamps = items.stamps_ns if items is not None else np.zeros(0, np.int64)
+        index = np.searchsorted(steps_ns, topic_stamps)
+        known = (index < len(steps_ns)) & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == topic_stamps)
+        seen = np.zeros(len(steps_ns), bool)
+        seen[index[known]] = True                                # a repeated stamp counts once
+        missing[topic.name] = int(len(steps_ns) - np.count_nonzero(seen))
+        if items is not None and items.decoded is not None:
+            everything = bool(known.all())                       # no copy then
+            decoded[topic.name] = (index[known], {key: values if everything else values[known]
+                                                  for key, values in items.decoded.items()})
     for signal, (topic_name, key) in SOURCES_OF_SIGNALS.items():
         if topic_name in decoded:
             rows_of_steps, arrays = decoded[topic_name]
             signals[signal][rows_of_steps] = arrays[key]
     wrap_pose_angles(signals)
     diagnostics: dict[str, dict[str, str]] = {}
-    for _, raw in rows[contract.DIAGNOSTICS.name]:
+    for raw in (messages[contract.DIAGNOSTICS.name].items
+                if messages[contract.DIAGNOSTICS.name] is not None else []):
         try:
             statuses = convert.decode_diagnostics(raw)
         except CodecError as exc:
@@ -167,14 +277,16 @@ def read_run(path: Path, observation_points: dict[str, float],
     log.wall_time_s = float(loop_wall_time) if loop_wall_time is not None else 0.0
     log.extra['missing_steps'] = missing
     log.extra['diagnostics'] = diagnostics      # the last status of each node
+    log.extra['damaged_chunks'] = [chunk.describe() for chunk in recording.damaged]
     return log
 
 
 def write_run_bag(log: RunLog, path: Path, run_metadata: dict[str, Any],
-                  skip: tuple[contract.Topic, ...] = (), steps: int | None = None) -> Path:
+                  skip: tuple[contract.Topic, ...] = (), steps: int | None = None,
+                  flush_steps: int = 10) -> Path:
     """Write the signals of an in-process run as the graph would have published them (through
     the contract's codecs), into a bag like the recorder's; `skip` leaves topics out, `steps`
-    only the first steps."""
+    only the first steps; a chunk is closed every `flush_steps` steps."""
     topics = [topic for topic in contract.TOPICS if topic not in skip and topic is not contract.DIAGNOSTICS]
     writer = BagWriter(path, {topic.resolved(): topic.type_name for topic in topics})
     by_topic: dict[str, dict[str, str]] = {}
@@ -189,7 +301,7 @@ def write_run_bag(log: RunLog, path: Path, run_metadata: dict[str, Any],
                 arrays['saturated'] = arrays['saturated'].astype(bool)
             writer.write(topic.resolved(), stamp,
                          convert.topic_codec(topic, log.controller).encode(stamp, arrays))
-        if k % 10 == 0:
+        if k % flush_steps == 0:
             writer.flush()
     (path / RUN_METADATA_FILE).write_text(json.dumps(run_metadata) + '\n')
     writer.close({RUN_METADATA_KEY: json.dumps(run_metadata)})

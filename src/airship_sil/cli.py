@@ -48,6 +48,8 @@ class Interrupted(Exception):
 #: for a graph run the bag's messages while they are read (11 topics of CDR, measured ~3.2 kB).
 LOG_BYTES_PER_STEP = 109 * 8
 BAG_BYTES_PER_STEP = 4096
+#: `analyse` wrote everything, but chunks of a bag failed their CRC (their messages are lost).
+DAMAGED_BAG_EXIT = 3
 REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
 
@@ -324,6 +326,11 @@ def analyse_bags(args: argparse.Namespace) -> int:
         print(f'note: {note}')
     print(f'{out}: {analysis.metrics.name}, {analysis.report.name}, '
           f'{len(analysis.figures)} figures')
+    damaged = [note for note in analysis.notes if 'is damaged' in note]
+    if damaged:
+        print(f'airship-sil: {len(damaged)} damaged chunks: analysed without their messages',
+              file=sys.stderr)
+        return DAMAGED_BAG_EXIT
     return 0
 
 
@@ -348,14 +355,20 @@ def replay_bag(args: argparse.Namespace) -> int:
     from airship_sil.replay import compare_commands
 
     bag = Path(args.bag).resolve()
-    scenario = bag_scenario(bag)
-    recorded_kind = bag_metadata(bag).get('controller', 'unknown')
+    recorded = bag_metadata(bag)
+    recorded_kind = recorded.get('controller', 'unknown')
     kind = args.controller or recorded_kind
     out = Path(args.out) if args.out else bag.parent / f'replay-{kind}'
-    out.mkdir(parents=True, exist_ok=True)
-    parameters = graph_parameters(bag_metadata(bag)['scenario_source'], scenario,
-                                  load_observer_config(args.observer_params),
-                                  load_controller_config(args.controller_params, kind=kind),
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(f'--out {out}: exists and is not empty; give a new directory')
+    # The parameters the bag was flown with, unless files are given (then: defaults + file).
+    flown = recorded.get('parameters', {})
+    observer = load_observer_config(args.observer_params, **(
+        {} if args.observer_params else flown.get('observer', {})))
+    controller = load_controller_config(args.controller_params, **(
+        {} if args.controller_params else flown.get('controller', {})) | {'kind': kind})
+    scenario, scenario_path = bag_scenario(bag, out / 'flown')
+    parameters = graph_parameters(str(scenario_path), scenario, observer, controller,
                                   out / 'bag', replay=bag)
     with domain(args) as domain_id:
         graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,

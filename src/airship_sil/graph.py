@@ -426,6 +426,23 @@ class GraphListener:
         self._context.try_shutdown()
 
 
+def resolved_run(scenario: Any, observer_config: Any, controller_config: Any) -> dict[str, Any]:
+    """What a bag carries so that it alone says what was flown (`airship_sil.analysis.
+    bag_scenario` reads it back): the resolved scenario, the text of its vehicle file (and
+    waypoint file), and the resolved parameters of observer and controller."""
+    from airship_model.config import packaged_or_path
+    from airship_model.scenario import Waypoints
+    from airship_sil.rundir import plain
+
+    vehicle = packaged_or_path(scenario.vehicle, 'airship_model', 'vehicles')
+    carried = {'resolved_scenario': plain(scenario), 'vehicle_yaml': vehicle.read_text(),
+               'parameters': {'observer': plain(observer_config),
+                              'controller': plain(controller_config)}}
+    if isinstance(scenario.trajectory, Waypoints):
+        carried['waypoints_csv'] = Path(scenario.trajectory.file).read_text()
+    return carried
+
+
 def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
                      controller_config: Any, bag: Path, *, realtime: bool = False,
                      record: bool = True, telemetry: bool = False, replay: Path | None = None,
@@ -451,7 +468,8 @@ def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
             'scenario_source': scenario_source, 'scenario': scenario.name,
             'duration_s': scenario.duration_s, 'seed': scenario.seed,
             'controller': controller_config.kind, 'realtime': realtime,
-            'source': 'telemetry' if telemetry else 'simulator'})},
+            'source': 'telemetry' if telemetry else 'simulator',
+            **resolved_run(scenario, observer_config, controller_config)})},
     }
     if telemetry:
         parameters['observer'].update(odometry_qos='sensor_data')

@@ -1,8 +1,8 @@
 """The recorder node: raw CDR subscriptions to every topic of the contract into one bag.
 
-Messages are stamped with their own sim time; the bag is flushed every `flush_period_s` of sim
-time (default 0.02 s: a crash of the recorder loses at most that) and whenever the stream has
-paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses nothing), and
+Messages are stamped with their own sim time; the bag is flushed (a zstd chunk closed) every
+`flush_period_s` of sim time (default 0.25 s: a crash of the recorder loses at most that; shorter
+chunks compress worse) and whenever the stream has paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses nothing), and
 closed properly on SIGINT/SIGTERM after the messages already delivered have been written. Lost
 messages (the middleware's message-lost events) are counted per topic and written into the
 bag's metadata.
@@ -54,7 +54,7 @@ class RecorderNode(Node):
         bag = Path(self.settings['bag'])
         if bag.exists():
             raise ConfigError(f'recorder: bag {bag} exists already; give a new directory')
-        flush_period_s = float(self.settings.get('flush_period_s', 0.02))  # s of sim time
+        flush_period_s = float(self.settings.get('flush_period_s', 0.25))  # s of sim time
         if not 0.0 < flush_period_s <= 1.0:
             raise ConfigError(f'recorder: flush_period_s is {flush_period_s}; allowed: 0 < s <= 1')
         self._flush_ns = round(flush_period_s * 1e9)

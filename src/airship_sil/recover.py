@@ -7,6 +7,7 @@ mid-record, so rosbags refuses it; MCAP's stream reader still reads every comple
 from __future__ import annotations
 
 import json
+import shutil
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,17 +60,34 @@ def recover(bag: Path, out: Path) -> Recovery:
                     pending.append(record)
         except (McapError, EOFError, ValueError, OSError, struct.error) as exc:   # the cut-off tail
             recovery.ended_by = f'{type(exc).__name__}: {exc}'.rstrip(': ')
+    channels = {key: channel for key, channel in channels.items() if channel.schema_id in schemas}
     if not channels:
-        raise BagError(f'{source}: no channel definitions found; nothing can be recovered')
+        raise BagError(f'{source}: no channel with its message definition found; nothing can be '
+                       'recovered')
+    if out.exists():
+        raise BagError(f'{out}: exists already; give a new directory')
+    run = bag_metadata(source.parent)             # before anything is written: it may be bad
     topics = {channel.topic: schemas[channel.schema_id].name for channel in channels.values()}
-    writer = BagWriter(out, topics)
+    partial = out.with_name(f'{out.name}.partial')     # renamed when complete: never half a bag
+    if partial.exists():
+        shutil.rmtree(partial)
+    writer = BagWriter(partial, topics)
     try:
         for message in pending:
             channel = channels.get(message.channel_id)
             if channel is not None:
                 writer.write(channel.topic, message.log_time, message.data)
-    finally:
-        writer.close({'airship_sil.recovered_from': str(source),
-                      RUN_METADATA_KEY: json.dumps(bag_metadata(source.parent))})
+        writer.close({'airship_sil.recovered_from': str(source), RUN_METADATA_KEY: json.dumps(run)})
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    (partial / f'{partial.name}.mcap').rename(partial / f'{out.name}.mcap')
+    _rename_in_metadata(partial / 'metadata.yaml', partial.name, out.name)
+    partial.rename(out)
     recovery.messages = {topic: count for topic, count in writer.counts.items()}
     return recovery
+
+
+def _rename_in_metadata(metadata: Path, old: str, new: str) -> None:
+    """metadata.yaml names its MCAP file after the bag's directory: follow the rename."""
+    metadata.write_text(metadata.read_text().replace(f'{old}.mcap', f'{new}.mcap'))

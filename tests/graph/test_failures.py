@@ -47,8 +47,9 @@ def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> No
 def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, tmp_path) -> None:
     """The loop is frozen first (SIGSTOP) so that what was published before the kill is known
     exactly and has reached the recorder; the idle flush is off, so what the recorder holds in
-    memory (up to one flush period) is lost as in a crash mid-stream."""
-    graph = start_graph('killed_recorder', duration_s=30.0, recorder={'idle_flush_s': 0.0})
+    memory (up to one flush period, 0.02 s here) is lost as in a crash mid-stream."""
+    graph = start_graph('killed_recorder', duration_s=30.0,
+                        recorder={'idle_flush_s': 0.0, 'flush_period_s': 0.02})
     listener = GraphListener(graph.domain_id, clock=True)
     simulator = graph.processes['simulator'].popen
     try:

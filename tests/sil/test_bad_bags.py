@@ -7,11 +7,12 @@ import shutil
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 
 from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_sil.bag import write_run_bag
-from airship_sil.cli import main
+from airship_sil.cli import DAMAGED_BAG_EXIT, main
 from airship_sil.loop import run_scenario
 
 DURATION_S = 0.4
@@ -55,15 +56,39 @@ def test_truncated_bag_is_recovered_and_says_how_much_was_lost(good_bag: Path, t
     assert 50 < steps < 200 and f'{steps} of 200 steps' in out
 
 
-def test_corrupt_bag_names_the_problem(good_bag: Path, tmp_path: Path, capsys) -> None:
-    bag = tmp_path / 'corrupt'
+def test_flipped_bytes_in_one_chunk_are_reported_and_the_rest_analysed(
+        good_bag: Path, tmp_path: Path, capsys) -> None:
+    bag = tmp_path / 'flipped'
     shutil.copytree(good_bag, bag)
     mcap = next(bag.glob('*.mcap'))
+    with mcap.open('rb') as stream:
+        chunks = sorted(make_reader(stream).get_summary().chunk_indexes,
+                        key=lambda chunk: chunk.chunk_start_offset)
+    hit = chunks[len(chunks) // 2]
     data = bytearray(mcap.read_bytes())
-    data[len(data) // 3: len(data) // 3 + 4000] = b'\xff' * 4000
+    middle = hit.chunk_start_offset + hit.chunk_length // 2       # inside its compressed records
+    data[middle:middle + 8] = bytes(byte ^ 0xFF for byte in data[middle:middle + 8])
     mcap.write_bytes(bytes(data))
-    code, _, err = analyse(capsys, bag, tmp_path / 'a')
-    assert code == 2 and str(bag) in err and ('corrupt' in err or 'cannot open' in err)
+    code, out, err = analyse(capsys, bag, tmp_path / 'a')
+    assert code == DAMAGED_BAG_EXIT and '1 damaged chunks' in err and err.count('\n') == 1
+    lost = hit.message_end_time - hit.message_start_time
+    assert f'chunk at byte {hit.chunk_start_offset}' in out and 'is damaged' in out
+    steps_lost = round(lost / 2e6) + 1                             # its span, both ends in
+    metrics = json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']
+    assert metrics['steps'] == 200 - steps_lost                    # truth rows of the others
+    assert metrics['whole_run']['horizontal_error_m']['max'] is not None
+
+
+def test_a_closed_bag_cut_short_is_recovered_by_analyse(good_bag: Path, tmp_path: Path, capsys) -> None:
+    bag = tmp_path / 'cut'
+    shutil.copytree(good_bag, bag)
+    mcap = next(bag.glob('*.mcap'))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) * 2 // 3])           # metadata.yaml still there
+    code, out, _ = analyse(capsys, bag, tmp_path / 'a')
+    assert code == 0 and 'cut short' in out and 'recovered' in out
+    steps = json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']['steps']
+    assert 50 < steps < 200
 
 
 def test_empty_bag_names_the_problem(tmp_path: Path, capsys) -> None:
@@ -75,7 +100,7 @@ def test_empty_bag_names_the_problem(tmp_path: Path, capsys) -> None:
 def test_directory_without_metadata_names_the_problem(tmp_path: Path, capsys) -> None:
     (tmp_path / 'nothing').mkdir()
     code, _, err = analyse(capsys, tmp_path / 'nothing', tmp_path / 'a')
-    assert code == 2 and 'not a bag (no metadata.yaml and no .mcap file)' in err
+    assert code == 2 and 'not a bag (no .mcap file)' in err
 
 
 def test_bag_missing_a_topic_is_analysed_with_a_note(tmp_path: Path, capsys) -> None:

@@ -420,9 +420,25 @@ class Layout:
         if len(sizes) > 1:                                   # some padded, some not: pad all
             messages = [bytes(data).ljust(self._sizes[1], b'\x00') for data in messages]
         itemsize = len(messages[0]) if messages else self.size
-        dtype = self.dtype if itemsize == self.size else np.dtype(
-            {**self._spec, 'itemsize': itemsize})
-        return np.frombuffer(b''.join(messages), dtype)
+        return np.frombuffer(b''.join(messages), self._dtype_of(itemsize))
+
+    def decode_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Records of many messages given as the rows of one (n, size) uint8 array (a bag
+        reader's gather), checked at once; CodecError if they do not have this layout."""
+        if rows.ndim != 2 or rows.shape[1] not in self._sizes:
+            raise CodecError(f'messages of {rows.shape[-1]} bytes do not have the layout of '
+                             f'{self.message_class.__name__}')
+        for part, expected in self._constants:
+            if len(rows) and not np.array_equal(
+                    rows[:, part], np.broadcast_to(np.frombuffer(expected, np.uint8),
+                                                   (len(rows), len(expected)))):
+                raise CodecError(f'messages do not have the layout of '
+                                 f'{self.message_class.__name__} (a string or a count differs)')
+        return np.ascontiguousarray(rows).view(self._dtype_of(rows.shape[1]))[:, 0]
+
+    def _dtype_of(self, itemsize: int) -> np.dtype:
+        """The record dtype for messages of `itemsize` bytes (as serialised, or padded)."""
+        return self.dtype if itemsize == self.size else np.dtype({**self._spec, 'itemsize': itemsize})
 
     def pack(self, stamp_ns: int) -> bytes:
         """CDR bytes of the buffer behind `views`, stamped `stamp_ns` (ns)."""

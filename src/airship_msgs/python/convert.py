@@ -109,6 +109,11 @@ class MessageCodec:
         records = self.layout.decode_many(messages)
         return self.from_fields({name: records[name] for name in self.fields})
 
+    def decode_rows(self, rows: np.ndarray) -> Arrays:
+        """As `decode_many`, for messages given as the rows of one (n, size) uint8 array."""
+        records = self.layout.decode_rows(rows)
+        return self.from_fields({name: records[name] for name in self.fields})
+
 
 class ClockCodec(MessageCodec):
     """rosgraph_msgs/Clock: the stamp alone."""
