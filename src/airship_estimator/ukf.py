@@ -21,13 +21,12 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from numba import njit
-from pydantic import Field
 from pydantic.dataclasses import dataclass as file_dataclass
 
 from airship_model import model
