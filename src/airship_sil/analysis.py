@@ -6,6 +6,7 @@ Each bag carries its scenario (source, duration, seed) and controller kind in it
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from dataclasses import dataclass
@@ -135,9 +136,17 @@ def analyse(bags: list[Path], out: Path) -> Analysis:
         if log.controller in runs:
             raise BagError(f'{bag}: a second run of controller {log.controller}')
         notes.extend(f'{bag}: {damage}' for damage in log.extra.get('damaged_chunks', []))
+        notes.extend(f'{bag}: {topic}: {count} messages of another layout skipped (another frame '
+                     'id, say; the nodes reject them too)'
+                     for topic, count in log.extra.get('other_layout', {}).items())
+        if log.tracked_from == 'estimate':            # a real flight: its own time, no events
+            flown_s = float(log['t'][-1, 0]) + scenario.step_s if len(log['t']) else scenario.step_s
+            scenario = dataclasses.replace(scenario, duration_s=flown_s, disturbances=())
+            notes.append(f'{bag}: a real flight (no truth): tracking errors are the '
+                         "observer's estimate against the reference; no lumped-uncertainty error")
         steps = len(log['t'])
         expected = round(scenario.duration_s / scenario.step_s)
-        if steps < expected:
+        if steps < expected and log.tracked_from == 'truth':
             notes.append(f'{bag}: {steps} of {expected} steps ({100 * (1 - steps / expected):.1f} % lost)')
         runs[log.controller] = log
     return write_analysis(scenario, runs, out, notes)

@@ -13,7 +13,6 @@ import base64
 import json
 import sys
 import zlib
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -196,13 +195,24 @@ def _controller(state: bytes) -> str:
     return str(decode_tree(message_class(contract.CONTROLLER_STATE.type_name), state)['controller'])
 
 
-def _decoder(topic: contract.Topic) -> Callable[[str, np.ndarray], dict[str, np.ndarray]]:
-    """The chunk reader's decoder of one topic: its contract codec on the rows (for the
-    controller state, the codec of the controller its first row names: the layout differs)."""
-    if topic is contract.CONTROLLER_STATE:
-        return lambda _, rows: convert.topic_codec(topic, _controller(rows[0].tobytes())).decode_rows(rows)
-    codec = convert.topic_codec(topic)
-    return lambda _, rows: codec.decode_rows(rows)
+class _StateCodec:
+    """The controller state's codec for the chunk reader: its layout depends on the controller,
+    which the first row of a batch names."""
+
+    def __init__(self) -> None:
+        self._codec = convert.topic_codec(contract.CONTROLLER_STATE)
+
+    def fitting(self, rows: np.ndarray) -> np.ndarray:
+        if len(rows):
+            try:
+                self._codec = convert.topic_codec(contract.CONTROLLER_STATE,
+                                                  _controller(rows[0].tobytes()))
+            except CodecError:
+                return np.zeros(len(rows), bool)
+        return self._codec.fitting(rows)
+
+    def decode_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        return self._codec.decode_rows(rows)
 
 
 def read_run(path: Path, observation_points: dict[str, float],
@@ -215,8 +225,9 @@ def read_run(path: Path, observation_points: dict[str, float],
     missing steps)."""
     names = {topic.resolved(namespace): topic for topic in contract.TOPICS}
     # Every topic decoded in the read but the diagnostics (of no fixed layout).
-    decoders = {name: _decoder(topic) for name, topic in names.items()
-                if topic is not contract.DIAGNOSTICS}
+    decoders = {name: _StateCodec() if topic is contract.CONTROLLER_STATE
+                else convert.topic_codec(topic)
+                for name, topic in names.items() if topic is not contract.DIAGNOSTICS}
     try:
         recording = read_topics(mcap_file(path), decoders)
     except ChunkError as exc:
@@ -230,12 +241,17 @@ def read_run(path: Path, observation_points: dict[str, float],
             raise BagError(f'{path}: {name} carries {type_name or "no schema"}, not '
                            f'{names[name].type_name} (not a bag of this graph)')
     messages = {topic.name: recording.topics.get(topic.resolved(namespace)) for topic in contract.TOPICS}
-    truth = messages[contract.TRUTH_ODOM.name]
-    if truth is None or not len(truth):
-        raise BagError(f'{path}: no {contract.TRUTH_ODOM.resolved(namespace)} messages')
-    steps_ns = truth.stamps_ns
+    # A step per truth message (the simulator's), or, for a real flight, per estimate of the
+    # observer: time then counts from the first (the vehicle stamps by its own clock).
+    base = next(((topic, messages[topic.name]) for topic in (
+        contract.TRUTH_ODOM, contract.ESTIMATE_ODOM) if messages[topic.name]), None)
+    if base is None:
+        raise BagError(f'{path}: no {contract.TRUTH_ODOM.resolved(namespace)} or '
+                       f'{contract.ESTIMATE_ODOM.resolved(namespace)} messages')
+    steps_ns = base[1].stamps_ns
     signals = {name: np.full((len(steps_ns), width), np.nan) for name, width in SIGNALS.items()}
-    signals['t'][:, 0] = steps_ns / 1e9
+    flight = base[0] is not contract.TRUTH_ODOM
+    signals['t'][:, 0] = (steps_ns - steps_ns[0] if flight else steps_ns) / 1e9
     states = messages[contract.CONTROLLER_STATE.name]
     kind = _controller(states.first) if states is not None and len(states) else 'unknown'
     missing: dict[str, int] = {}
@@ -278,6 +294,10 @@ def read_run(path: Path, observation_points: dict[str, float],
     log.extra['missing_steps'] = missing
     log.extra['diagnostics'] = diagnostics      # the last status of each node
     log.extra['damaged_chunks'] = [chunk.describe() for chunk in recording.damaged]
+    log.extra['other_layout'] = {topic: items.skipped for topic, items in messages.items()
+                                 if items is not None and items.skipped}
+    if flight:
+        log.extra['tracked_from'] = 'estimate'
     return log
 
 

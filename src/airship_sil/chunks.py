@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import struct
 import zlib
-from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import zstandard
-from airship_msgs.codec import CodecError, stamp_ns
+from airship_msgs.codec import stamp_ns
 from lz4.frame import decompress as lz4_decompress
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -32,8 +32,13 @@ _CHUNK_HEADER = struct.Struct('<BQQQQI')          # opcode, length, start, end, 
 #: the page faults of fresh memory cost as much as the copies.
 BATCH_CHUNKS = 32
 
-#: Decodes the rows of one (n, width) uint8 array, n messages of a topic, into arrays.
-Decoder = Callable[[str, np.ndarray], dict[str, np.ndarray]]
+class Decoder(Protocol):
+    """What decodes one topic: which rows of an (n, width) uint8 array (n messages) have its
+    layout, and their arrays (a contract codec is one)."""
+
+    def fitting(self, rows: np.ndarray) -> np.ndarray: ...
+
+    def decode_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]: ...
 
 
 class ChunkError(Exception):
@@ -67,6 +72,8 @@ class TopicMessages:
     first: bytes
     decoded: dict[str, np.ndarray] | None = None
     items: list[bytes] = field(default_factory=list)
+    #: Messages of another layout than the topic's (a decoded topic skips them).
+    skipped: int = 0
 
     def __len__(self) -> int:
         return len(self.log_times)
@@ -91,13 +98,14 @@ class _Gathered:
     decoded: list[dict[str, np.ndarray]] = field(default_factory=list)
     items: list[bytes] = field(default_factory=list)
     first: bytes = b''
+    skipped: int = 0
     rows: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))   # reused buffer
 
     def finish(self) -> TopicMessages:
         decoded = ({key: np.concatenate([part[key] for part in self.decoded])
                     for key in self.decoded[0]} if self.decoded else None)
         return TopicMessages(np.concatenate(self.times), np.concatenate(self.stamps), self.first,
-                             decoded, self.items)
+                             decoded, self.items, self.skipped)
 
 
 @njit(cache=True)
@@ -287,19 +295,25 @@ def _take_batch(buffer: np.ndarray, walks: list[tuple[np.ndarray, ...]],
         chosen_offsets, chosen_lengths = offsets[chosen], lengths[chosen]
         if not topic.times:
             topic.first = buffer[chosen_offsets[0]:chosen_offsets[0] + chosen_lengths[0]].tobytes()
-        topic.times.append(times[chosen])
         decoder = decoders.get(name)
         if decoder is not None:
-            width = int(chosen_lengths.max())
-            if chosen_lengths.min() < 12 or width - chosen_lengths.min() > 3:
-                raise CodecError(f'{name}: messages of {chosen_lengths.min()} to {width} bytes '
-                                 'where all have one layout')
-            if topic.rows.size < chosen.size * width:
-                topic.rows = np.empty(chosen.size * width * 5 // 4, np.uint8)
-            rows = _gather_rows(buffer, chosen_offsets, chosen_lengths, width, topic.rows)
+            # The topic's layout is its most common size (as serialised, or padded to 4 bytes);
+            # messages of another (a real vehicle's other frame, say) are counted and skipped.
+            sizes, counts = np.unique(chosen_lengths, return_counts=True)
+            width = int(sizes[np.argmax(counts)])
+            near = np.flatnonzero((chosen_lengths <= width) & (chosen_lengths >= max(width - 3, 12)))
+            if topic.rows.size < near.size * width:
+                topic.rows = np.empty(near.size * width * 5 // 4, np.uint8)
+            rows = _gather_rows(buffer, chosen_offsets[near], chosen_lengths[near], width, topic.rows)
+            fit = decoder.fitting(rows)
+            if not fit.all():
+                rows, near = rows[fit], near[fit]
+            topic.skipped += chosen.size - near.size
+            topic.times.append(times[chosen[near]])
             topic.stamps.append(_stamps(rows))
-            topic.decoded.append(decoder(name, rows))
+            topic.decoded.append(decoder.decode_rows(rows))
         else:
+            topic.times.append(times[chosen])
             items = [buffer[offset:offset + length].tobytes()
                      for offset, length in zip(chosen_offsets, chosen_lengths)]
             topic.stamps.append(np.array([stamp_ns(item) for item in items], np.int64))

@@ -59,6 +59,17 @@ class RunLog:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
 
+    @property
+    def tracked_from(self) -> str:
+        """Whose pose the tracking errors are of: 'truth' (simulated runs), or 'estimate' (the
+        observer's, for bags of real flights, which have no truth)."""
+        return str(self.extra.get('tracked_from', 'truth'))
+
+    def tracked_eta(self) -> np.ndarray:
+        """The pose (NED, rad) that tracking is judged on: true, or estimated (see
+        `tracked_from`)."""
+        return self['true_eta'] if self.tracked_from == 'truth' else self['estimate_eta']
+
     def save(self, path: Path) -> None:
         """Write the signals to a compressed .npz file."""
         np.savez_compressed(path, **self.signals)

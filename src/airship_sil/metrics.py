@@ -53,8 +53,9 @@ def wrap(angle: np.ndarray) -> np.ndarray:
 
 
 def tracking_errors(log: RunLog) -> dict[str, np.ndarray]:
-    """Per-step horizontal and vertical position error (m) and heading error (rad)."""
-    true_eta, reference = log['true_eta'], log['reference_eta']
+    """Per-step horizontal and vertical position error (m) and heading error (rad), of the
+    true pose, or of the estimate for a real flight (`RunLog.tracked_from`)."""
+    true_eta, reference = log.tracked_eta(), log['reference_eta']
     return {
         'horizontal': np.hypot(true_eta[:, 0] - reference[:, 0], true_eta[:, 1] - reference[:, 1]),
         'vertical': true_eta[:, 2] - reference[:, 2],
@@ -126,6 +127,7 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
                                  'vertical_error_m': float(abs(errors['vertical'][k]))}
             # (NaN, so null, when the bag lacks that step)
     return {
+        'tracked_from': log.tracked_from,
         'steps': steps,
         'wall_time_s': log.wall_time_s,
         'real_time_factor': duration / log.wall_time_s if log.wall_time_s > 0 else math.nan,

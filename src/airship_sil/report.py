@@ -49,7 +49,7 @@ def figure_track(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
     reference = first['reference_eta']
     axis.plot(reference[:, 1], reference[:, 0], 'k--', lw=1, label='reference')
     for kind, log in runs.items():
-        eta = log['true_eta']
+        eta = log.tracked_eta()
         axis.plot(eta[:, 1], eta[:, 0], color=_colour(kind), lw=1, label=kind.upper())
     t = first['t'][:, 0]
     for name, start, end in _windows(scenario):
@@ -67,7 +67,8 @@ def figure_track(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
     axis.set_ylabel('north (m)')
     axis.set_aspect('equal')
     axis.legend(loc='best')
-    axis.set_title('Horizontal track (orange: disturbance windows)')
+    axis.set_title('Horizontal track (orange: disturbance windows)' if first.tracked_from == 'truth'
+                   else 'Horizontal track: the estimate (a real flight: no truth)')
     return figure
 
 
@@ -107,7 +108,9 @@ def figure_errors(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
     bottom.set_ylabel('heading error (deg)')
     bottom.set_xlabel('t (s)')
     top.legend(loc='best')
-    figure.suptitle('Tracking errors (grey: disturbance windows)')
+    estimated = next(iter(runs.values())).tracked_from == 'estimate'
+    figure.suptitle('Tracking errors of the estimate against the reference (no truth)' if estimated
+                    else 'Tracking errors (grey: disturbance windows)')
     figure.tight_layout()
     return figure
 
@@ -116,14 +119,17 @@ def write_figures(runs: dict[str, RunLog], scenario: Scenario, vehicle: Vehicle,
                   ) -> dict[str, Path]:
     """Render every figure to out/<name>.png; name -> path."""
     estimates = {kind: log for kind, log in runs.items() if kind == 'usmc'} or runs
+    truth = all(log.tracked_from == 'truth' for log in runs.values())
     figures = {
         'track': figure_track(runs, scenario),
         'actuators': _six(runs, scenario, 'command', ACTUATOR_NAMES,
                           'Actuator commands (N, rad) and their limits',
                           limits=(vehicle.u_min, vehicle.u_max)),
-        'lumped_uncertainty': _six(estimates, scenario, 'estimate_lumped_uncertainty', AXES_D,
-                                   'Lumped uncertainty, body FRD: estimate and truth',
-                                   truth='true_lumped_uncertainty'),
+        'lumped_uncertainty': _six(
+            estimates, scenario, 'estimate_lumped_uncertainty', AXES_D,
+            'Lumped uncertainty, body FRD: estimate and truth' if truth else
+            'Lumped uncertainty, body FRD: the estimate (a real flight: no truth)',
+            truth='true_lumped_uncertainty' if truth else None),
         'sliding_surfaces': _six(runs, scenario, 'sliding_surface', AXES_DOF,
                                  'Sliding surfaces s (m/s, rad/s)'),
         'errors': figure_errors(runs, scenario),

@@ -7,6 +7,7 @@ comes back, then sends bad messages.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable
@@ -26,6 +27,7 @@ from airship_msgs import contract, convert
 from airship_msgs.msg import ActuatorCommand
 from airship_runtime.ros import ros_qos
 from airship_runtime.topology import topology
+from airship_sil.cli import main
 from airship_sil.graph import Graph, graph_parameters, parameter_file
 from airship_sim.plant import Plant
 
@@ -124,16 +126,16 @@ def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> Non
     scenario = load_scenario('paper', duration_s=60.0)
     parameters = graph_parameters('paper', scenario, load_observer_config(),
                                   load_controller_config(kind='usmc'), tmp_path / 'bag',
-                                  record=False, telemetry=True, watchdog_timeout_s=WATCHDOG_S)
+                                  telemetry=True, watchdog_timeout_s=WATCHDOG_S)
     graph = Graph(tmp_path, parameter_file(tmp_path / 'ros_parameters.yaml', parameters), domain_id,
-                  record=False, telemetry=True)
+                  telemetry=True)
     graph.start()
     vehicle = Vehicle(domain_id)
     try:
         # the observer subscribes odometry once its outputs are matched (the trajectory
         # generator answers the estimate of each accepted odometry, not the odometry)
-        readers = topology('telemetry').readers(contract.ODOM)
-        assert readers == 1
+        readers = topology('telemetry', recorded=True).readers(contract.ODOM)
+        assert readers == 2                                         # and the recorder
         vehicle.wait(lambda: vehicle.odometry.get_subscription_count() >= readers
                      and vehicle.command_subscription.get_publisher_count() >= 1, graph)
         vehicle.feed(1.0)                     # the first steps of each node (caches, buffers)
@@ -197,3 +199,12 @@ def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> Non
     finally:
         vehicle.close()
         graph.stop()
+    # The bag of the flight is analysed without truth: errors of the estimate, its own time.
+    code = main(['analyse', str(tmp_path / 'bag'), '--out', str(tmp_path / 'analysis')])
+    assert code == 0
+    run = json.loads((tmp_path / 'analysis' / 'metrics.json').read_text())['controllers']['usmc']
+    assert run['tracked_from'] == 'estimate' and run['steps'] > 200        # 50 Hz for > 8 s
+    assert 5.0 < run['whole_run']['end_s'] < 60.0                         # the flight, not 200 s
+    assert run['whole_run']['horizontal_error_m']['max'] is not None
+    assert run['whole_run']['lumped_uncertainty_rmse'] == [None] * 6      # needs truth
+    assert 'no truth' in (tmp_path / 'analysis' / 'report.html').read_text()

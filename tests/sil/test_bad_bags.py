@@ -94,7 +94,7 @@ def test_a_closed_bag_cut_short_is_recovered_by_analyse(good_bag: Path, tmp_path
 def test_empty_bag_names_the_problem(tmp_path: Path, capsys) -> None:
     bag = write_bag(tmp_path / 'empty', steps=0)
     code, _, err = analyse(capsys, bag, tmp_path / 'a')
-    assert code == 2 and 'no /airship/truth/odom messages' in err
+    assert code == 2 and 'no /airship/truth/odom or /airship/estimate/odom messages' in err
 
 
 def test_directory_without_metadata_names_the_problem(tmp_path: Path, capsys) -> None:

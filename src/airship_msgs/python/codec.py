@@ -422,6 +422,15 @@ class Layout:
         itemsize = len(messages[0]) if messages else self.size
         return np.frombuffer(b''.join(messages), self._dtype_of(itemsize))
 
+    def fitting(self, rows: np.ndarray) -> np.ndarray:
+        """Which rows of an (n, width) uint8 array have this layout (bool per row): the width,
+        and the strings and sequence counts of the prototype."""
+        fit = np.full(len(rows), rows.ndim == 2 and rows.shape[-1] in self._sizes)
+        if fit.any():
+            for part, expected in self._constants:
+                fit &= np.all(rows[:, part] == np.frombuffer(expected, np.uint8), axis=1)
+        return fit
+
     def decode_rows(self, rows: np.ndarray) -> np.ndarray:
         """Records of many messages given as the rows of one (n, size) uint8 array (a bag
         reader's gather), checked at once; CodecError if they do not have this layout."""
