@@ -16,9 +16,8 @@ from pydantic.dataclasses import dataclass
 
 from airship_model.config import (
     FILE_CONFIG,
+    Between,
     ConfigError,
-    NonNegative,
-    Positive,
     Real,
     load,
     packaged_or_path,
@@ -28,12 +27,27 @@ from airship_model.config import (
 ACTUATOR_NAMES = ('thrust', 'tilt', 'elevator_left', 'elevator_right', 'rudder', 'tail_thrust')
 
 
+#: The schema's limits of a vehicle: generous for any airship the model is meant for (a few
+#: metres to a few hundred), there to refuse typos and units gone wrong, never a real design.
+Length = Between(0.0, 300.0, above=True)            # m
+Offset = Between(-300.0, 300.0)                      # m, body FRD from the CV
+Volume = Between(0.0, 1e7, above=True)               # m^3
+Mass = Between(0.0, 1e7, above=True)                 # kg
+Force = Between(0.0, 1e9)                            # N
+Inertia = Between(0.0, 1e12, above=True)             # kg m^2
+ProductOfInertia = Between(-1e12, 1e12)              # kg m^2
+AddedMass = Between(0.0, 1e12)                       # kg, kg m, kg m^2
+Coefficient = Between(-100.0, 100.0)                 # dimensionless aerodynamic coefficient
+Damping = Between(0.0, 1e12)                         # linear and quadratic damping, SI
+ActuatorLimit = Between(-1e7, 1e7)                   # N or deg
+
+
 @dataclass(frozen=True, config=FILE_CONFIG)
 class Actuator:
     """Limits and first-order lag of one actuator, in the unit its key names (N or deg)."""
 
-    min: Real
-    max: Real
+    min: ActuatorLimit
+    max: ActuatorLimit
     time_constant_s: Annotated[Real, Field(gt=0, le=5.0)]
 
     def __post_init__(self) -> None:
@@ -73,55 +87,55 @@ class Vehicle:
     name: str
     rho: Annotated[Real, Field(gt=0, le=2.0)]
     g: Annotated[Real, Field(gt=0, le=30.0)]
-    L: Positive
-    D: Positive
-    V: Positive
-    x_cv_from_nose: NonNegative
-    m: Positive
-    B: NonNegative
-    r_G: tuple[Real, Real, Real]
-    Jx: Positive
-    Jy: Positive
-    Jz: Positive
-    Jxz: Real
-    a11: NonNegative
-    a22: NonNegative
-    a33: NonNegative
-    a44: NonNegative
-    a55: NonNegative
-    a66: NonNegative
-    a_fin: NonNegative
-    l_fin_am: Real
-    CX1: Real
-    CX2: Real
-    CY1: Real
-    CY2: Real
-    CY3: Real
-    CY4: Real
-    CZ1: Real
-    CZ2: Real
-    CZ3: Real
-    CZ4: Real
-    CL2: Real
-    CL3: Real
-    CM1: Real
-    CM2: Real
-    CM3: Real
-    CM4: Real
-    CN1: Real
-    CN2: Real
-    CN3: Real
-    CN4: Real
-    Zq_lin: NonNegative
-    Mq_lin: NonNegative
-    Lp_lin: NonNegative
-    Kqq: NonNegative
-    Kpp: NonNegative
-    xp: Real
-    yp: Real
-    zp: Real
-    xt: Real
-    zt: Real
+    L: Length
+    D: Length
+    V: Volume
+    x_cv_from_nose: Length
+    m: Mass
+    B: Force
+    r_G: tuple[Offset, Offset, Offset]
+    Jx: Inertia
+    Jy: Inertia
+    Jz: Inertia
+    Jxz: ProductOfInertia
+    a11: AddedMass
+    a22: AddedMass
+    a33: AddedMass
+    a44: AddedMass
+    a55: AddedMass
+    a66: AddedMass
+    a_fin: AddedMass
+    l_fin_am: Offset
+    CX1: Coefficient
+    CX2: Coefficient
+    CY1: Coefficient
+    CY2: Coefficient
+    CY3: Coefficient
+    CY4: Coefficient
+    CZ1: Coefficient
+    CZ2: Coefficient
+    CZ3: Coefficient
+    CZ4: Coefficient
+    CL2: Coefficient
+    CL3: Coefficient
+    CM1: Coefficient
+    CM2: Coefficient
+    CM3: Coefficient
+    CM4: Coefficient
+    CN1: Coefficient
+    CN2: Coefficient
+    CN3: Coefficient
+    CN4: Coefficient
+    Zq_lin: Damping
+    Mq_lin: Damping
+    Lp_lin: Damping
+    Kqq: Damping
+    Kpp: Damping
+    xp: Offset
+    yp: Offset
+    zp: Offset
+    xt: Offset
+    zt: Offset
     actuators: Actuators
 
     def __post_init__(self) -> None:
