@@ -31,11 +31,16 @@ if [ "$(cat .venv/.numba-sources 2>/dev/null)" != "$sources" ]; then
     find src -name '*.nbi' -delete -o -name '*.nbc' -delete
     echo "$sources" > .venv/.numba-sources
 fi
-# Compile the jitted model, observer and controller once now (about 30 s after a change), so
-# that the graph's nodes, which all start at once, load them from the cache instead.
-if ! ls src/airship_model/__pycache__/*.nbi >/dev/null 2>&1; then
-    echo "compiling the model (numba, once)"
-    .venv/bin/python -c "from airship_sil.loop import run_scenario
+# Compile the jitted model, observer, controller, the codecs' frame kernels and the bag reader
+# once now (about 40 s after a change), so that the graph's nodes, which all start at once,
+# load them from the cache instead of compiling them together in their first step.
+if ! ls src/airship_sil/__pycache__/chunks*.nbi >/dev/null 2>&1; then
+    echo "compiling the model, codecs and bag reader (numba, once)"
+    .venv/bin/python -c "import tempfile, pathlib
+from airship_sil.loop import run_scenario
+from airship_sil.bag import read_run, write_run_bag
 from airship_model.scenario import load_scenario
-run_scenario(load_scenario('paper', duration_s=0.01), 'usmc')"
+log = run_scenario(load_scenario('paper', duration_s=0.01), 'usmc')
+bag = pathlib.Path(tempfile.mkdtemp(prefix='airship-sil-warm-')) / 'bag'
+read_run(write_run_bag(log, bag, {}), {})"
 fi

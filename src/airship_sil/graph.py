@@ -270,7 +270,9 @@ class Graph:
         for). In telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
         start = time.monotonic()
         owner = self.processes.get(self.clock_owner) if self.clock_owner else None
-        sim_time, advanced = None, start
+        # Armed once sim time has moved: the first steps may wait for numba's first compile
+        # of a fresh checkout (seconds), which is no stall.
+        sim_time, advanced, armed = None, start, False
         while True:
             dead = self.failed()
             if dead is not None:
@@ -286,9 +288,9 @@ class Graph:
                 source = self.listener.recent(self.source, 2 * STALL_REPORT_S)
                 waited_s = float(source.get('waiting_s', 0.0))    # its own count, while waiting
                 if source.get('sim_time_s', sim_time) != sim_time:
+                    armed = sim_time is not None
                     sim_time, advanced = source['sim_time_s'], time.monotonic()
-                if sim_time is not None and max(waited_s, time.monotonic() - advanced) > (
-                        self.stall_timeout_s):
+                if armed and max(waited_s, time.monotonic() - advanced) > self.stall_timeout_s:
                     chain = self.waiting_chain()
                     # The loop has nothing left to save, and a node whose reader is gone would
                     # wait for acknowledgements that never come: the loop is killed, the
