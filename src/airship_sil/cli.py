@@ -28,7 +28,7 @@ from airship_msgs import contract
 from airship_runtime.step import exit_process
 from airship_sil.analysis import analyse, write_analysis
 from airship_sil.bag import BagError
-from airship_sil.graph import STALL_TIMEOUT_S, GraphError
+from airship_sil.graph import STALL_TIMEOUT_S, GraphError, on_stop_signal
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
 from airship_sil.rundir import default_run_directory, mark_run, write_metrics, write_run_record
@@ -501,7 +501,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exit_:                 # --help (0) or a bad flag (2, said in one line)
         return int(exit_.code or 0)
     for signum in (signal.SIGINT, signal.SIGTERM):   # also when started with SIGINT ignored
-        signal.signal(signum, signal.default_int_handler)        # stop the graph as on Ctrl-C
+        signal.signal(signum, on_stop_signal)                    # stop the graph as on Ctrl-C
     try:
         return int(args.handler(args))
     except KeyboardInterrupt:

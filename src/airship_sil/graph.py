@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -65,6 +66,22 @@ DOMAIN_ID_RANGE = (0, 232)
 #: On Ctrl-C, how long the loop, then the recorder, may take to stop (s).
 INTERRUPT_GRACE_S = 5.0
 LOCK_DIRECTORY = Path(tempfile.gettempdir()) / 'airship-sil-domains'
+
+
+#: Set by `on_stop_signal` (Ctrl-C, SIGTERM).
+STOP_REQUESTED = threading.Event()
+_WAITING = False
+
+
+def on_stop_signal(signum: int, frame: Any) -> None:
+    """The CLI's SIGINT/SIGTERM handler. While a graph is waited on, it only asks for the stop,
+    which `Graph.wait` acts on between two polls: a KeyboardInterrupt raised inside rclpy's
+    C++ code (the listener's spin) comes out as a RuntimeError. Elsewhere, or at a second
+    signal, it raises KeyboardInterrupt at once."""
+    first = not STOP_REQUESTED.is_set()
+    STOP_REQUESTED.set()
+    if not (_WAITING and first):
+        raise KeyboardInterrupt
 
 
 class GraphError(Exception):
@@ -268,12 +285,22 @@ class Graph:
         """Until the clock owner exits (its wall time, s); GraphError if a node dies first, or
         if the source's sim time stands still for `stall_timeout_s` (naming the node waited
         for). In telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
+        global _WAITING
+        _WAITING = True
+        try:
+            return self._wait(progress, timeout_s)
+        finally:
+            _WAITING = False
+
+    def _wait(self, progress: Callable[[], None] | None, timeout_s: float | None) -> float:
         start = time.monotonic()
         owner = self.processes.get(self.clock_owner) if self.clock_owner else None
         # Armed once sim time has moved: the first steps may wait for numba's first compile
         # of a fresh checkout (seconds), which is no stall.
         sim_time, advanced, armed = None, start, False
         while True:
+            if STOP_REQUESTED.is_set():            # a safe point to act on Ctrl-C / SIGTERM
+                raise KeyboardInterrupt
             dead = self.failed()
             if dead is not None:
                 self.stop(grace_s=1.5)
