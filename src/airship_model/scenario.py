@@ -33,6 +33,8 @@ Speed = Annotated[Real, Field(gt=0, le=15.0)]
 Vector2 = tuple[Real, Real]
 Vector3 = tuple[Real, Real, Real]
 
+#: Seeds are below this (numpy's generators take 64-bit seeds; ROS parameters are signed).
+SEED_LIMIT = 2**63
 #: The strongest wind the model is meant for, m/s (the airship's top speed is 15 m/s).
 MAX_WIND_M_S = 20.0
 #: Minimum wind onset and gust duration, s: the model omits the inertial force of accelerating air.
@@ -231,7 +233,7 @@ class Scenario:
 
     name: Annotated[str, Field(min_length=1)]
     duration_s: Annotated[Real, Field(gt=0, le=86_400)]
-    seed: Annotated[Integer, Field(ge=0, lt=2**63)]
+    seed: Annotated[Integer, Field(ge=0, lt=SEED_LIMIT)]
     initial_state: InitialState
     trajectory: Trajectory
     vehicle: str = 'default'

@@ -102,14 +102,17 @@ class Diagnostics:
             convert.encode_diagnostics(0, self._name, {}, 0, contract.READY_STATUS))
 
 
-def unmatched(expected: Sequence[tuple[Any, str, int]], domain_id: int) -> list[str]:
-    """Of (publisher or subscription, 'subscriptions' | 'publishers', how many), those that have
+def unmatched(expected: Sequence[tuple[Any, str, int | None]], domain_id: int) -> list[str]:
+    """Of (publisher or subscription, 'subscriptions' | 'publishers', how many or None for
+    any), those that have
     matched fewer, as `topic: matched/expected kind` for the log. ConfigError when an input has
     more publishers than the topology declares: another graph (or a tool) publishes on this ROS
     domain, and its messages would mix with ours. Extra subscriptions (someone watching) are
     harmless."""
     missing = []
     for endpoint, kind, count in expected:
+        if count is None:                        # written from outside (a vehicle): any number
+            continue
         matched = (endpoint.get_subscription_count() if kind == 'subscriptions'
                    else endpoint.get_publisher_count())
         if matched < count:
@@ -172,7 +175,7 @@ class NodeRuntime(Node):
                                                               topic.name, qos))
                          for topic in self.spec.outputs]
         #: The start barrier: (endpoint, kind, how many it must match), from the topology.
-        self._expected: list[tuple[Any, str, int]] = [
+        self._expected: list[tuple[Any, str, int | None]] = [
             (publisher, 'subscriptions', self.topology.readers(topic))
             for topic, (_, publisher) in zip(self.spec.outputs, self._outputs)]
         self.diagnostics = Diagnostics(self)
@@ -206,7 +209,6 @@ class NodeRuntime(Node):
         if watchdog_s > 0.0:
             self._watchdog_s = float(watchdog_s)
             self.create_timer(SAFE_PERIOD_S, self._watchdog)
-        self._last_progress = time.monotonic()
         if not self.topology.newest_wins:
             self.create_timer(STALL_REPORT_S / 2, self._report_stall)
 
@@ -249,8 +251,8 @@ class NodeRuntime(Node):
                 message_class(item.topic.type_name), item.topic.name,
                 lambda data, name=item.topic.name: self._on_input(name, data),
                 ros_qos(item.qos), raw=True)
-            if item.topic not in self.topology.external:       # a vehicle's: any number
-                self._expected.append((subscription, 'publishers', self.topology.writers(item.topic)))
+            self._expected.append((subscription, 'publishers',
+                                   self.topology.required_writers(item.topic)))
 
     def _start_clock(self) -> None:
         self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
@@ -261,7 +263,6 @@ class NodeRuntime(Node):
 
     # --- steps --------------------------------------------------------------------------------
     def _on_input(self, topic: str, data: bytes) -> None:
-        self._last_progress = time.monotonic()
         try:
             arrays = self._codecs[topic].decode(data)
             stamp = stamp_ns(data)
@@ -305,7 +306,7 @@ class NodeRuntime(Node):
             return
         self._publish(stamp, outputs)
         self.steps += 1
-        self._last_step_wall = self._last_progress = time.monotonic()
+        self._last_step_wall = time.monotonic()
         if self.safe:
             self.safe = False
             self.get_logger().info('inputs are back: control resumed')
@@ -338,7 +339,7 @@ class NodeRuntime(Node):
                      message=f'no input for {silent_s:.2f} s: safe command')
 
     def _report_stall(self) -> None:
-        waited_s = time.monotonic() - self._last_progress
+        waited_s = time.monotonic() - self._last_step_wall
         waiting = self.joiner.waiting_for()
         if not waiting or waited_s < STALL_REPORT_S or self.finished.done():
             return

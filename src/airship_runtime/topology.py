@@ -76,6 +76,11 @@ class Topology:
         """Publishers of `topic` inside the graph."""
         return sum(topic in spec.outputs for spec in self.nodes)
 
+    def required_writers(self, topic: Topic) -> int | None:
+        """How many publishers a subscription to `topic` must match: the graph's writers, or
+        None (any number) for a topic written from outside."""
+        return None if topic in self.external else self.writers(topic)
+
     def writer_names(self, topic_name: str) -> tuple[str, ...]:
         """The nodes that publish the topic named `topic_name` (as in the specs)."""
         return tuple(spec.name for spec in self.nodes if any(t.name == topic_name for t in spec.outputs))

@@ -174,14 +174,6 @@ def _stamps(rows: np.ndarray) -> np.ndarray:
     return sec * 1_000_000_000 + nanosec
 
 
-def _decompress(compression: str, data: bytes, size: int) -> bytes:
-    if compression == 'lz4':
-        return lz4_decompress(data)
-    if compression == '':
-        return data
-    raise ValueError(f'unknown compression {compression!r}')
-
-
 def _open_chunk(data: bytes, start: int, into: np.ndarray) -> str | None:
     """Decompress the records of the chunk record at `start` into `into` (its uncompressed
     size, from the chunk index) and check its CRC; None, or what is wrong with it."""
@@ -201,10 +193,12 @@ def _open_chunk(data: bytes, start: int, into: np.ndarray) -> str | None:
         if compression == 'zstd':
             with zstandard.ZstdDecompressor().stream_reader(compressed) as reader:
                 written = reader.readinto(memoryview(into))
-        else:
-            records = _decompress(compression, compressed, size)
+        elif compression in ('lz4', ''):
+            records = lz4_decompress(compressed) if compression == 'lz4' else compressed
             written = len(records)
             into[:min(written, size)] = np.frombuffer(records, np.uint8)[:size]
+        else:
+            return f'unknown compression {compression!r}'
     except (ValueError, struct.error, zstandard.ZstdError, RuntimeError, UnicodeDecodeError) as exc:
         return str(exc) or type(exc).__name__
     if written != size:

@@ -23,12 +23,12 @@ from airship_controller.smc import load_controller_config
 from airship_controller.trajectory import make_trajectory
 from airship_estimator.ukf import ObserverDivergedError, load_observer_config
 from airship_model.config import ConfigError
-from airship_model.scenario import Scenario, load_scenario
+from airship_model.scenario import SEED_LIMIT, Scenario, load_scenario
 from airship_msgs import contract
 from airship_runtime.step import exit_process
 from airship_sil.analysis import analyse, write_analysis
 from airship_sil.bag import BagError
-from airship_sil.graph import STALL_TIMEOUT_S, GraphError, on_stop_signal
+from airship_sil.graph import DOMAIN_ID_RANGE, STALL_TIMEOUT_S, GraphError, on_stop_signal
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
 from airship_sil.rundir import default_run_directory, mark_run, write_metrics, write_run_record
@@ -193,7 +193,7 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
         except KeyboardInterrupt:
             pass
         except Exception as exc:
-            mark_run(out, f'failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}')
+            mark_run(out, failed(exc))
             raise
     mark_run(out, 'complete')
     print(f'run directory: {out} (bag: {directory / "bag"})')
@@ -203,7 +203,11 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
 def run_directory(args: argparse.Namespace, scenario: Scenario) -> Path:
     """`--out`, or runs/<scenario>-<UTC time>; ConfigError if it exists and is not empty (a
     run never writes over another)."""
-    out = Path(args.out) if args.out else default_run_directory(scenario)
+    return new_directory(Path(args.out) if args.out else default_run_directory(scenario))
+
+
+def new_directory(out: Path) -> Path:
+    """`out`, unless it exists and is not empty (ConfigError: a run never writes over another)."""
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigError(f'--out {out}: exists and is not empty; give a new directory')
     return out
@@ -269,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
             mark_run(out, 'interrupted')
             return report_interruption(interrupted, scenario, out, logs)
         except Exception as exc:
-            mark_run(out, f'failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}')
+            mark_run(out, failed(exc))
             raise
     analysis = write_analysis(scenario, logs, out)
     mark_run(out, 'complete')
@@ -358,9 +362,7 @@ def replay_bag(args: argparse.Namespace) -> int:
     recorded = bag_metadata(bag)
     recorded_kind = recorded.get('controller', 'unknown')
     kind = args.controller or recorded_kind
-    out = Path(args.out) if args.out else bag.parent / f'replay-{kind}'
-    if out.exists() and any(out.iterdir()):
-        raise ConfigError(f'--out {out}: exists and is not empty; give a new directory')
+    out = new_directory(Path(args.out) if args.out else bag.parent / f'replay-{kind}')
     # The parameters the bag was flown with, unless files are given (then: defaults + file).
     flown = recorded.get('parameters', {})
     observer = load_observer_config(args.observer_params, **(
@@ -406,29 +408,21 @@ def seconds(most: float) -> Callable[[str], float]:
     return parse
 
 
-def seed(text: str) -> int:
-    """An argparse type: a seed, an integer in [0, 2**63)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    if not 0 <= value < 2**63:
-        raise argparse.ArgumentTypeError(f'{text}: allowed: 0 <= seed < 2**63')
-    return value
+def integer(what: str, low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer in [low, high] (`what` names it in the error)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f'{text}: allowed: {low} <= {what} <= {high}')
+        return value
+    return parse
 
 
-def domain_id(text: str) -> int:
-    """An argparse type: a ROS domain id that Fast DDS can use."""
-    from airship_sil.graph import DOMAIN_ID_RANGE
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    low, high = DOMAIN_ID_RANGE
-    if not low <= value <= high:
-        raise argparse.ArgumentTypeError(f'{text}: allowed: {low} to {high}')
-    return value
+seed = integer('seed', 0, SEED_LIMIT - 1)
+domain_id = integer('domain id', *DOMAIN_ID_RANGE)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -513,6 +507,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         message, code = failure(exc)
         print(f'airship-sil: error: {message}', file=sys.stderr)
         return code
+
+
+def failed(exc: BaseException) -> str:
+    """run.json's status of a run that `exc` ended."""
+    return f'failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}'
 
 
 def failure(exc: Exception) -> tuple[str, int]:

@@ -82,8 +82,8 @@ class RecorderNode(Node):
                 lambda cdr, name=name: self._on_message(name, cdr), ros_qos(qos), raw=True,
                 event_callbacks=SubscriptionEventCallbacks(
                     message_lost=lambda info, name=name: self._on_lost(name, info)))
-            if topic is not contract.DIAGNOSTICS and topic not in graph.external:
-                self._expected.append((subscription, 'publishers', graph.writers(topic)))
+            if topic is not contract.DIAGNOSTICS:
+                self._expected.append((subscription, 'publishers', graph.required_writers(topic)))
         self._diagnostics = Diagnostics(self)
         self._ready: ReadyAnnouncer | None = None
         self._barrier = self.create_timer(0.01, self._poll_barrier)

@@ -19,12 +19,16 @@ from airship_sil.metrics import metrics_document
 from airship_sil.rundir import strict_json
 
 
+def airship_sil(*args: str, timeout_s: float) -> subprocess.CompletedProcess[str]:
+    """The command line in a process of its own, as a user runs it."""
+    return subprocess.run([sys.executable, '-m', 'airship_sil.cli', *args], capture_output=True,
+                          text=True, timeout=timeout_s, check=False)
+
+
 def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> None:
     out = tmp_path / 'run'
-    result = subprocess.run(
-        [sys.executable, '-m', 'airship_sil.cli', 'run', '--in-process', '--duration', '32',
-         '--seed', '3', '--out', str(out), '--quiet'],
-        capture_output=True, text=True, timeout=600, check=False)
+    result = airship_sil('run', '--in-process', '--duration', '32', '--seed', '3', '--out', str(out),
+                         '--quiet', timeout_s=600)
     assert result.returncode == 0, result.stderr
     metrics = json.loads((out / 'metrics.json').read_text())
     assert metrics['scenario'] == 'paper' and metrics['seed'] == 3
@@ -52,10 +56,9 @@ def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> No
 
 def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path, domain_ids) -> None:
     out = tmp_path / 'graph'
-    result = subprocess.run(
-        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'smc', '--duration', '1',
-         '--out', str(out), '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300'],
-        capture_output=True, text=True, timeout=400, check=False)
+    result = airship_sil('run', '--controller', 'smc', '--duration', '1', '--out', str(out),
+                         '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
+                         timeout_s=400)
     assert result.returncode == 0, result.stderr
     run = read_strict_json(out / 'metrics.json')['controllers']['smc']
     assert run['steps'] == 500
@@ -94,9 +97,7 @@ def _close(a: object, b: object) -> bool:
 
 
 def test_bad_scenario_is_one_line_without_traceback(tmp_path: Path) -> None:
-    result = subprocess.run([sys.executable, '-m', 'airship_sil.cli', 'run', '--scenario', 'nope',
-                             '--out', str(tmp_path)], capture_output=True, text=True, timeout=120,
-                            check=False)
+    result = airship_sil('run', '--scenario', 'nope', '--out', str(tmp_path), timeout_s=120)
     assert result.returncode == 2
     assert 'nope' in result.stderr and 'Traceback' not in result.stderr
 
@@ -110,10 +111,8 @@ def read_strict_json(path: Path) -> dict:
 
 def test_a_short_run_writes_strict_json_with_null_and_the_reason(tmp_path: Path) -> None:
     out = tmp_path / 'short'
-    result = subprocess.run(
-        [sys.executable, '-m', 'airship_sil.cli', 'run', '--in-process', '--controller', 'usmc',
-         '--duration', '1', '--out', str(out), '--quiet'],
-        capture_output=True, text=True, timeout=300, check=False)
+    result = airship_sil('run', '--in-process', '--controller', 'usmc', '--duration', '1',
+                         '--out', str(out), '--quiet', timeout_s=300)
     assert result.returncode == 0, result.stderr
     metrics = read_strict_json(out / 'metrics.json')
     run = metrics['controllers']['usmc']

@@ -437,12 +437,9 @@ class Layout:
         if rows.ndim != 2 or rows.shape[1] not in self._sizes:
             raise CodecError(f'messages of {rows.shape[-1]} bytes do not have the layout of '
                              f'{self.message_class.__name__}')
-        for part, expected in self._constants:
-            if len(rows) and not np.array_equal(
-                    rows[:, part], np.broadcast_to(np.frombuffer(expected, np.uint8),
-                                                   (len(rows), len(expected)))):
-                raise CodecError(f'messages do not have the layout of '
-                                 f'{self.message_class.__name__} (a string or a count differs)')
+        if not self.fitting(rows).all():
+            raise CodecError(f'messages do not have the layout of '
+                             f'{self.message_class.__name__} (a string or a count differs)')
         return np.ascontiguousarray(rows).view(self._dtype_of(rows.shape[1]))[:, 0]
 
     def _dtype_of(self, itemsize: int) -> np.dtype:
