@@ -7,6 +7,7 @@ what is allowed, so that a command-line user never sees a traceback.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 import typing
 from collections.abc import Mapping
@@ -106,13 +107,17 @@ def packaged_or_path(name_or_path: str | Path, package: str, folder: str) -> Pat
     return Path(str(packaged))
 
 
+#: The names pydantic gives the branches of a union of plain types, in an error's location.
+_TYPE_TAGS = {'float', 'int', 'str', 'bool'}
+
+
 def _field_path(loc: tuple[int | str, ...]) -> str:
     """Render a pydantic location as `disturbances[1].end_s`, skipping union tags."""
     text = ''
     for part in loc:
         if isinstance(part, int):
             text += f'[{part}]'
-        elif part.startswith(('function-', 'tagged-union')):
+        elif part.startswith(('function-', 'tagged-union')) or '[' in part or part in _TYPE_TAGS:
             continue
         else:
             text += f'.{part}' if text else part
@@ -162,12 +167,18 @@ def _describe(error: Mapping[str, Any], cls: type) -> str:
     return f'{field} = {value!r} is not allowed ({msg})'
 
 
+@functools.cache
+def _adapter(cls: type[T]) -> TypeAdapter[T]:
+    """The validator of `cls`, built once (building one takes milliseconds)."""
+    return TypeAdapter(cls)
+
+
 def validate(cls: type[T], data: Any, source: str) -> T:
     """Validate `data` into `cls`, raising `ConfigError` that names the first bad field."""
     if not isinstance(data, Mapping):
         raise ConfigError(f'{source}: the file must hold a mapping of fields, not {type(data).__name__}')
     try:
-        return TypeAdapter(cls).validate_python(data)
+        return _adapter(cls).validate_python(data)
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         more = f' (and {len(errors) - 1} more problem(s))' if len(errors) > 1 else ''

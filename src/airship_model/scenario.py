@@ -290,25 +290,38 @@ def _anchor_paths(data: Any, folder: Path) -> Any:
     return data
 
 
+def read_scenario_file(name_or_path: str | Path) -> tuple[Path, Any]:
+    """The file of a packaged scenario (by name) or of a path, and its contents with file paths
+    made absolute (not yet validated)."""
+    path = packaged_or_path(name_or_path, 'airship_model', 'scenarios')
+    return path, _anchor_paths(read_yaml(path), path.parent)
+
+
 def load_scenario(name_or_path: str | Path = 'paper', **overrides: Any) -> Scenario:
     """Load a packaged scenario by name or a scenario file by path; `overrides` replace top-level
     fields (e.g. `duration_s`, `seed`) and are validated like the file."""
-    path = packaged_or_path(name_or_path, 'airship_model', 'scenarios')
-    data = _anchor_paths(read_yaml(path), path.parent)
-    as_written = validate(Scenario, data, str(path))
+    path, data = read_scenario_file(name_or_path)
+    return scenario_from_data(data, str(path), **overrides)
+
+
+def scenario_from_data(data: Any, source: str, **overrides: Any) -> Scenario:
+    """Validate the contents of a scenario file (`source` names it in errors); `overrides` as in
+    `load_scenario`."""
+    as_written = validate(Scenario, data, source)
     try:
         as_written.check_events_inside()
     except ConfigError as exc:
-        raise ConfigError(f'{path}: {exc}') from None
-    if isinstance(data, dict):
-        data.update(overrides)
-    scenario = validate(Scenario, data, str(path) if not overrides else
-                        f'{path} with {", ".join(f"{k}={v!r}" for k, v in overrides.items())}')
+        raise ConfigError(f'{source}: {exc}') from None
+    if not overrides:
+        scenario = as_written
+    else:
+        scenario = validate(Scenario, {**data, **overrides},
+                            f'{source} with {", ".join(f"{k}={v!r}" for k, v in overrides.items())}')
     try:
         scenario.load_vehicle()
     except ConfigError as exc:
-        raise ConfigError(f'{path}: vehicle: {exc}') from None
+        raise ConfigError(f'{source}: vehicle: {exc}') from None
     if isinstance(scenario.trajectory, Waypoints) and not Path(scenario.trajectory.file).is_file():
-        raise ConfigError(f'{path}: trajectory.file = {scenario.trajectory.file!r} is not allowed '
+        raise ConfigError(f'{source}: trajectory.file = {scenario.trajectory.file!r} is not allowed '
                           '(no such file; a CSV of north_m,east_m,altitude_m rows is required)')
     return scenario

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -12,7 +13,7 @@ import traceback
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 from rich.console import Console
@@ -31,8 +32,18 @@ from airship_sil.bag import BagError
 from airship_sil.graph import DOMAIN_ID_RANGE, STALL_TIMEOUT_S, GraphError, on_stop_signal
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
-from airship_sil.rundir import default_run_directory, mark_run, write_metrics, write_run_record
+from airship_sil.rundir import (
+    default_run_directory,
+    mark_run,
+    write_metrics,
+    write_run_json,
+    write_run_record,
+)
 from airship_sim.plant import Plant, PlantDivergedError
+
+if TYPE_CHECKING:                     # the campaign's modules load Dask: only when it runs
+    from airship_sil.campaign.spec import Campaign
+    from airship_sil.campaign.store import ResultStore
 
 
 class Interrupted(Exception):
@@ -203,7 +214,7 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
 def run_directory(args: argparse.Namespace, scenario: Scenario) -> Path:
     """`--out`, or runs/<scenario>-<UTC time>; ConfigError if it exists and is not empty (a
     run never writes over another)."""
-    return new_directory(Path(args.out) if args.out else default_run_directory(scenario))
+    return new_directory(Path(args.out) if args.out else default_run_directory(scenario.name))
 
 
 def new_directory(out: Path) -> Path:
@@ -387,6 +398,117 @@ def replay_bag(args: argparse.Namespace) -> int:
     return 0
 
 
+def campaign(args: argparse.Namespace) -> int:
+    """Fly a campaign's runs on Dask into a Parquet dataset; write its report. Killed or
+    interrupted, every finished run is kept and `--resume` flies only the others. Nothing is
+    written before the campaign file, its cases and the Dask workers are known to be good."""
+    from airship_sil.campaign.engine import check_rules, dask_client
+    from airship_sil.campaign.report import write_campaign_report
+    from airship_sil.campaign.spec import load_campaign
+    from airship_sil.campaign.store import ResultStore, schema
+
+    plan = load_campaign(args.file)
+    columns = schema(plan)
+    check_rules(plan.spec.success, columns, plan.source)
+    out = campaign_directory(args, plan.spec.name)
+    workers = args.workers or os.cpu_count() or 1
+    with dask_client(workers, args.scheduler) as client:
+        store = ResultStore(out / 'rows', columns)
+        (out / 'campaign.yaml').write_text(plan.source.read_text())
+        write_run_json(out, sys.argv, campaign=plan.spec.name, runs=len(plan.cases),
+                       resumed=args.resume)
+        where = f'the Dask scheduler at {args.scheduler}' if args.scheduler else \
+            f'{workers} local workers'
+        print(f'campaign {plan.spec.name}: {len(plan.cases)} runs '
+              f'({len(store.keys() & {case.key for case in plan.cases})} stored), on {where}; '
+              f'rows in {store.directory}', file=sys.stderr)
+        start = time.perf_counter()
+        try:
+            flown_s = fly_with_progress(plan, store, client, args.quiet)
+        except KeyboardInterrupt:
+            mark_run(out, 'interrupted')
+            stored = len(store.keys() & {case.key for case in plan.cases})
+            print(f'airship-sil: campaign interrupted: {stored} of {len(plan.cases)} runs stored '
+                  f'in {store.directory}; `airship-sil campaign {args.file} --out {out} --resume` '
+                  'flies the rest', file=sys.stderr)
+            return 130
+        except Exception as exc:
+            mark_run(out, failed(exc))
+            raise
+    engine = {'workers': None if args.scheduler else workers, 'scheduler': args.scheduler,
+              'runs_flown': len(flown_s), 'wall_time_s': time.perf_counter() - start,
+              'mean_run_wall_time_s': sum(flown_s) / len(flown_s) if flown_s else None}
+    flags = [flag for name, value in (('--controller-params', plan.spec.controller_params),
+                                      ('--observer-params', plan.spec.observer_params)) if value
+             for flag in (name, str((plan.source.parent / value).resolve()))]
+    report = write_campaign_report(plan, store.table({case.key for case in plan.cases}), out,
+                                   flags, engine)
+    store.close()
+    mark_run(out, 'complete')
+    for kind, counts in json.loads((out / 'campaign.json').read_text())['controllers'].items():
+        print(f'{kind.upper()}: {counts["held"]} of {counts["runs"]} runs hold '
+              f'({counts["ok"]} flown to the end, {counts["diverged"]} diverged, '
+              f'{counts["error"] + counts["lost"]} failed)')
+    print(f'campaign directory: {out} (rows: rows/, report: {report.name})')
+    return 0
+
+
+def campaign_directory(args: argparse.Namespace, name: str) -> Path:
+    """The campaign's directory: the one to resume (it must hold rows/), or a new one
+    (`--out`, default campaigns/<name>-<UTC time>)."""
+    if args.resume:
+        if not args.out or not (Path(args.out) / 'rows').is_dir():
+            raise ConfigError('--resume: give the --out directory of the campaign to resume '
+                              '(it holds rows/)')
+        return Path(args.out)
+    return new_directory(Path(args.out) if args.out else
+                         default_run_directory(name, Path('campaigns')))
+
+
+def fly_with_progress(plan: Campaign, store: ResultStore, client: Any, quiet: bool) -> list[float]:
+    """Fly the campaign's missing runs with a progress bar and ETA (progress lines without a
+    terminal); the wall times of the runs flown, s."""
+    from airship_sil.campaign.engine import fly_campaign
+
+    console = Console(stderr=True)
+    total = len(plan.cases)
+    done = len(store.keys() & {case.key for case in plan.cases})
+    display = (TextColumn('{task.description}'), BarColumn(),
+               TextColumn('{task.completed}/{task.total}'), TextColumn('{task.fields[status]}'),
+               TimeRemainingColumn())
+    lines = PlainProgress(total, done, enabled=not (quiet or console.is_terminal))
+    flown_s: list[float] = []
+    with Progress(*display, console=console, disable=quiet or not console.is_terminal) as progress:
+        task = progress.add_task('runs', total=total, completed=done, status='')
+
+        def on_row(row: dict) -> None:
+            flown_s.append(float(row.get('wall_time_s') or 0.0))
+            progress.update(task, advance=1, status=f'last: case {row["case"]} '
+                            f'{row["controller"].upper()} {row["status"]}')
+            lines.advance()
+
+        fly_campaign(plan, store, client, on_row)
+    return flown_s
+
+
+class PlainProgress:
+    """Progress lines for a log (no terminal): one per tenth of the runs, with the ETA."""
+
+    def __init__(self, total: int, done: int, enabled: bool) -> None:
+        self.total, self.done, self.enabled = total, done, enabled
+        self.start, self.first = time.perf_counter(), done
+        self.next = done + max(1, total // 10)
+
+    def advance(self) -> None:
+        self.done += 1
+        if self.enabled and (self.done >= self.next or self.done == self.total):
+            self.next = self.done + max(1, self.total // 10)
+            rate = (self.done - self.first) / max(time.perf_counter() - self.start, 1e-9)
+            eta = (self.total - self.done) / rate if rate > 0 else math.inf
+            print(f'campaign: {self.done}/{self.total} runs, ETA {eta / 60:.1f} min',
+                  file=sys.stderr)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse, but a bad flag is one line (`airship-sil: error: ...`) and exit code 2."""
 
@@ -485,6 +607,18 @@ def build_parser() -> argparse.ArgumentParser:
     salvage.add_argument('bag', help='bag directory (or its .mcap file)')
     salvage.add_argument('--out', help='new bag directory (default BAG-recovered)')
     salvage.set_defaults(handler=recover_bag)
+    sweep = commands.add_parser('campaign', help='fly many in-process runs over axes of scenario '
+                                'fields on Dask; a Parquet dataset and a report')
+    sweep.add_argument('file', help='campaign file, or a packaged campaign (wind-envelope)')
+    sweep.add_argument('--out', help='campaign directory (default campaigns/<name>-<UTC time>)')
+    sweep.add_argument('--workers', type=integer('workers', 1, 1024),
+                       help='worker processes of the local Dask cluster (default: one per core)')
+    sweep.add_argument('--scheduler', help='address of a running Dask scheduler '
+                       '(tcp://host:8786) to fly on instead of a local cluster')
+    sweep.add_argument('--resume', action='store_true',
+                       help='fly only the runs that --out does not hold yet')
+    sweep.add_argument('--quiet', action='store_true', help='no progress display')
+    sweep.set_defaults(handler=campaign)
     return parser
 
 

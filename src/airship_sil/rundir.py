@@ -27,10 +27,10 @@ def project_revision() -> str:
     return result.stdout.strip() or 'unknown'
 
 
-def default_run_directory(scenario: Scenario, root: Path = Path('runs')) -> Path:
-    """runs/<scenario>-<UTC time> (the wall clock only names the folder)."""
+def default_run_directory(name: str, root: Path = Path('runs')) -> Path:
+    """runs/<name>-<UTC time> (the wall clock only names the folder)."""
     stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-    return root / f'{scenario.name}-{stamp}'
+    return root / f'{name}-{stamp}'
 
 
 def plain(value: Any) -> Any:
@@ -51,10 +51,14 @@ def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, 
     (directory / 'scenario.yaml').write_text(yaml.safe_dump(plain(scenario), sort_keys=False))
     nodes = {node: {'ros__parameters': plain(config)} for node, config in parameters.items()}
     (directory / 'parameters.yaml').write_text(yaml.safe_dump(nodes, sort_keys=False))
+    write_run_json(directory, argv, scenario=scenario.name, seed=scenario.seed)
+
+
+def write_run_json(directory: Path, argv: list[str], **fields: Any) -> None:
+    """run.json: status `running`, `fields`, the revision, command and platform, start time."""
     record = {
         'status': 'running',
-        'scenario': scenario.name,
-        'seed': scenario.seed,
+        **fields,
         'revision': project_revision(),
         'command': argv,
         'python': platform.python_version(),
@@ -100,4 +104,4 @@ def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
 
 
 __all__ = ['default_run_directory', 'mark_run', 'plain', 'project_revision', 'strict_json', 'write_metrics',
-           'write_run_record']
+           'write_run_json', 'write_run_record']

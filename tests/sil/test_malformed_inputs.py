@@ -105,3 +105,15 @@ def test_an_existing_run_directory_is_refused_and_kept(tmp_path: Path, capsys) -
     assert code == 2 and 'exists and is not empty' in err and err.count('\n') == 1
     assert (out / 'run.json').read_text() == '{"the": "first run"}\n'
     assert sorted(p.name for p in out.iterdir()) == ['run.json']
+
+
+@pytest.mark.parametrize('path', corpus('campaigns'), ids=lambda p: p.stem)
+def test_malformed_campaign(path: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / 'campaign'
+    code = main(['campaign', str(path), '--out', str(out), '--quiet'])
+    captured = capsys.readouterr()
+    assert code == 2, captured.err
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('airship-sil: error: '), captured.err
+    assert expectation(path) in lines[0], (expectation(path), lines[0])
+    assert not out.exists(), f'{out} was written'

@@ -1,0 +1,300 @@
+"""The campaign report: success maps, the envelope edge, the worst runs (report.html, PNGs,
+campaign.json).
+
+For each pair of axes, a map per controller of the share of runs that hold in each cell (over
+the other axes), and the difference of the last controller against the first; for a single
+axis, that share against it. Sampled axes are cut into `SAMPLE_BINS` equal bins of their
+range. The envelope edge: per value of `envelope.per`, the largest value of `envelope.along`
+up to which every run holds. The worst runs by the first success rule, each with its scenario
+file and the `airship-sil run` command that flies it again through the graph.
+"""
+
+from __future__ import annotations
+
+import html
+import itertools
+import json
+import math
+import shlex
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pyarrow as pa  # noqa: E402
+import yaml  # noqa: E402
+
+from airship_sil.campaign.engine import succeeded  # noqa: E402
+from airship_sil.campaign.spec import Campaign  # noqa: E402
+from airship_sil.campaign.store import AXIS_PREFIX, METRIC_PREFIX, STATUSES  # noqa: E402
+from airship_sil.rundir import strict_json  # noqa: E402
+
+SAMPLE_BINS = 6
+WORST_RUNS = 5
+
+
+def _column(table: pa.Table, name: str) -> np.ndarray:
+    return table.column(name).to_numpy(zero_copy_only=False)
+
+
+@dataclass(frozen=True)
+class Levels:
+    """Each row's level (index) on an axis, and per level its label and its value (a grid
+    axis's value; the upper edge of a sampled axis's bin)."""
+
+    index: np.ndarray
+    labels: list[str]
+    values: list[Any]
+
+
+def axis_levels(campaign: Campaign, table: pa.Table, path: str) -> Levels:
+    """The levels of the axis `path`: a grid axis's values, or equal bins of a sampled axis's
+    range."""
+    values = _column(table, f'{AXIS_PREFIX}{path}')
+    grid = campaign.spec.grid_values
+    if path in grid:
+        levels = list(grid[path])
+        if all(isinstance(value, (int, float)) for value in levels):
+            levels.sort()
+        index = {value: i for i, value in enumerate(levels)}
+        return Levels(np.array([index[value] for value in values], dtype=int),
+                      [f'{v:g}' if isinstance(v, float) else str(v) for v in levels], levels)
+    low, high = campaign.spec.samples.ranges[path]
+    edges = np.linspace(low, high, SAMPLE_BINS + 1)
+    return Levels(np.clip(np.digitize(values, edges) - 1, 0, SAMPLE_BINS - 1),
+                  [f'{a:.3g} to {b:.3g}' for a, b in zip(edges[:-1], edges[1:])],
+                  [float(b) for b in edges[1:]])
+
+
+def _share(held: np.ndarray, rows: np.ndarray, levels: tuple[np.ndarray, ...],
+           shape: tuple[int, ...]) -> np.ndarray:
+    """The share of runs that hold per cell of `levels` (NaN where there is none)."""
+    count, hold = np.zeros(shape), np.zeros(shape)
+    cells = tuple(level[rows] for level in levels)
+    np.add.at(count, cells, 1.0)
+    np.add.at(hold, cells, held[rows].astype(float))
+    with np.errstate(invalid='ignore'):
+        return np.where(count > 0, hold / np.maximum(count, 1.0), np.nan)
+
+
+def success_maps(campaign: Campaign, table: pa.Table, held: np.ndarray,
+                 out: Path) -> list[Path]:
+    """The maps (PNG) of every pair of axes, or the share along a single axis."""
+    controllers = list(campaign.spec.controllers)
+    kinds = _column(table, 'controller')
+    levels = {path: axis_levels(campaign, table, path) for path in campaign.axes}
+    axes = [path for path in campaign.axes if len(levels[path].labels) > 1]
+    figures = []
+    if len(axes) == 1:
+        (path,) = axes
+        level, labels = levels[path].index, levels[path].labels
+        figure, axis = plt.subplots(figsize=(7, 4))
+        for kind in controllers:
+            share = _share(held, kinds == kind, (level,), (len(labels),))
+            axis.plot(range(len(labels)), share, 'o-', label=kind.upper())
+        axis.set(xticks=range(len(labels)), xlabel=path, ylabel='share of runs that hold',
+                 ylim=(-0.05, 1.05))
+        axis.set_xticklabels(labels, rotation=45)
+        axis.legend()
+        figures.append(_save(figure, out / 'success-1d.png'))
+    for first, second in itertools.combinations(axes, 2):
+        row_level, row_labels = levels[first].index, levels[first].labels
+        column_level, column_labels = levels[second].index, levels[second].labels
+        shape = (len(row_labels), len(column_labels))
+        maps = {kind: _share(held, kinds == kind, (row_level, column_level), shape)
+                for kind in controllers}
+        panels = list(maps.items())
+        if len(controllers) > 1:
+            panels.append((f'{controllers[-1].upper()} - {controllers[0].upper()}',
+                           maps[controllers[-1]] - maps[controllers[0]]))
+        figure, plots = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.0),
+                                     squeeze=False, constrained_layout=True)
+        for axis, (title, share) in zip(plots[0], panels):
+            difference = ' - ' in title
+            image = axis.imshow(share, origin='lower', aspect='auto', vmin=-1 if difference else 0,
+                                vmax=1, cmap='RdBu' if difference else 'RdYlGn')
+            for (i, j), value in np.ndenumerate(share):
+                if math.isfinite(value):
+                    axis.text(j, i, f'{value:.2g}', ha='center', va='center', fontsize=7)
+            axis.set(title=title.upper(), xlabel=second, ylabel=first,
+                     xticks=range(shape[1]), yticks=range(shape[0]))
+            axis.set_xticklabels(column_labels, rotation=45, fontsize=7)
+            axis.set_yticklabels(row_labels, fontsize=7)
+            figure.colorbar(image, ax=axis, shrink=0.8,
+                            label='difference in share' if difference else 'share of runs that hold')
+        name = f'success-{_slug(first)}-{_slug(second)}.png'
+        figures.append(_save(figure, out / name))
+    return figures
+
+
+def envelope_edges(campaign: Campaign, table: pa.Table, held: np.ndarray) -> dict[str, Any]:
+    """Per controller, per value of `per` (or 'all'): the largest value of `along` up to which
+    every run holds (None if it fails at the smallest)."""
+    envelope = campaign.spec.envelope
+    if envelope is None:
+        return {}
+    along = axis_levels(campaign, table, envelope.along)
+    per = (axis_levels(campaign, table, envelope.per) if envelope.per is not None
+           else Levels(np.zeros(len(table), dtype=int), ['all'], ['all']))
+    kinds = _column(table, 'controller')
+    edges: dict[str, Any] = {}
+    for kind in campaign.spec.controllers:
+        share = _share(held, kinds == kind, (per.index, along.index),
+                       (len(per.labels), len(along.labels)))
+        edges[kind] = {}
+        for i, label in enumerate(per.labels):
+            edge = None
+            for j, value in enumerate(share[i]):
+                if not value == 1.0:          # a cell that fails, or has no run, ends the edge
+                    break
+                edge = along.values[j]
+            edges[kind][label] = edge
+    return {'along': envelope.along, 'per': envelope.per, 'edges': edges}
+
+
+def envelope_figure(edges: dict[str, Any], out: Path) -> Path | None:
+    """The edge per controller against `per` (PNG)."""
+    if not edges:
+        return None
+    figure, axis = plt.subplots(figsize=(7, 4))
+    for kind, by_per in edges['edges'].items():
+        labels = list(by_per)
+        values = [np.nan if v is None else v for v in by_per.values()]
+        axis.plot(range(len(labels)), values, 'o-', label=kind.upper())
+        axis.set_xticks(range(len(labels)))
+        axis.set_xticklabels(labels)
+    axis.set(xlabel=edges['per'] or '', ylabel=f'largest {edges["along"]} that holds')
+    axis.legend()
+    return _save(figure, out / 'envelope.png')
+
+
+def worst_runs(campaign: Campaign, table: pa.Table, out: Path,
+               command_flags: list[str]) -> dict[str, list[dict[str, Any]]]:
+    """Per controller the `WORST_RUNS` runs furthest from the first success rule (those that did
+    not finish first); each gets its scenario file in `out`/cases and its command."""
+    rule = campaign.spec.success[0]
+    metric = _column(table, f'{METRIC_PREFIX}{rule.metric}').astype(float)
+    badness = metric if rule.at_most is not None else -metric
+    status, kinds = _column(table, 'status'), _column(table, 'controller')
+    badness = np.where((status == 'ok') & np.isfinite(badness), badness, np.inf)
+    worst: dict[str, list[dict[str, Any]]] = {}
+    for kind in campaign.spec.controllers:
+        rows = np.flatnonzero(kinds == kind)
+        rows = rows[np.argsort(-badness[rows], kind='stable')][:WORST_RUNS]
+        worst[kind] = []
+        for row in rows:
+            record = {name: table.column(name)[row].as_py() for name in
+                      ('key', 'case', 'status', 'error')}
+            scenario_file = (out / 'cases' / f'{record["key"]}.yaml').resolve()
+            scenario_file.parent.mkdir(exist_ok=True)
+            scenario = json.loads(table.column('scenario')[row].as_py())
+            scenario_file.write_text(
+                f'# Case {record["case"]} of campaign {campaign.spec.name} ({kind.upper()}).\n'
+                + yaml.safe_dump(scenario, sort_keys=False))
+            record |= {
+                'values': {path: table.column(f'{AXIS_PREFIX}{path}')[row].as_py()
+                           for path in campaign.axes},
+                rule.metric: metric[row] if math.isfinite(metric[row]) else None,
+                'command': shlex.join(['airship-sil', 'run', '--scenario', str(scenario_file),
+                                       '--controller', kind, *command_flags])}
+            worst[kind].append(record)
+    return worst
+
+
+def _slug(path: str) -> str:
+    return path.replace('.', '_')
+
+
+def _save(figure: plt.Figure, path: Path) -> Path:
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+def campaign_summary(campaign: Campaign, table: pa.Table, held: np.ndarray) -> dict[str, Any]:
+    """Counts per status and the share of runs that hold, per controller."""
+    kinds, status = _column(table, 'controller'), _column(table, 'status')
+    summary = {}
+    for kind in campaign.spec.controllers:
+        mine = kinds == kind
+        summary[kind] = {'runs': int(mine.sum()),
+                         **{name: int(np.sum(mine & (status == name))) for name in STATUSES},
+                         'held': int(np.sum(mine & held)),
+                         'share_held': float(np.mean(held[mine])) if mine.any() else math.nan}
+    return summary
+
+
+def write_campaign_report(campaign: Campaign, table: pa.Table, out: Path,
+                          command_flags: list[str], engine: dict[str, Any]) -> Path:
+    """report.html, its PNGs and campaign.json of the stored rows `table` in `out`."""
+    rows = table.to_pylist()
+    held = np.array([succeeded(row, campaign.spec.success) for row in rows], dtype=bool)
+    figures = success_maps(campaign, table, held, out)
+    edges = envelope_edges(campaign, table, held)
+    envelope = envelope_figure(edges, out)
+    worst = worst_runs(campaign, table, out, command_flags)
+    summary = campaign_summary(campaign, table, held)
+    document = {'campaign': campaign.spec.name, 'source': str(campaign.source),
+                'success': [rule.describe() for rule in campaign.spec.success],
+                'axes': campaign.axes, 'runs': len(campaign.cases), 'stored': len(rows),
+                'controllers': summary, 'envelope': edges, 'worst': worst, 'engine': engine}
+    (out / 'campaign.json').write_text(
+        json.dumps(strict_json(document), indent=2, allow_nan=False) + '\n')
+    path = out / 'report.html'
+    path.write_text(_html(campaign, document, figures + ([envelope] if envelope else [])))
+    return path
+
+
+def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> str:
+    esc = html.escape
+    parts = [f'<!doctype html><meta charset="utf-8"><title>{esc(campaign.spec.name)}</title>',
+             '<style>body{font-family:sans-serif;max-width:1300px;margin:auto}'
+             'table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px}'
+             'code{font-size:85%}</style>',
+             f'<h1>Campaign {esc(campaign.spec.name)}</h1><p>{esc(campaign.spec.description)}</p>',
+             f'<p>{document["stored"]} of {document["runs"]} runs stored; a run holds when it was '
+             f'flown to the end and {esc(" and ".join(document["success"]))}.</p>',
+             '<h2>Runs per controller</h2><table><tr><th>controller</th><th>runs</th>'
+             + ''.join(f'<th>{s}</th>' for s in STATUSES) + '<th>hold</th></tr>']
+    for kind, counts in document['controllers'].items():
+        parts.append(f'<tr><td>{kind.upper()}</td><td>{counts["runs"]}</td>'
+                     + ''.join(f'<td>{counts[s]}</td>' for s in STATUSES)
+                     + f'<td>{counts["held"]} ({counts["share_held"]:.0%})</td></tr>')
+    parts.append('</table>')
+    edges = document['envelope']
+    if edges:
+        parts.append(f'<h2>Envelope edge: the largest {esc(edges["along"])} up to which every '
+                     f'run holds, per {esc(edges["per"] or "campaign")}</h2><table><tr><th></th>'
+                     + ''.join(f'<th>{esc(label)}</th>'
+                               for label in next(iter(edges['edges'].values())))
+                     + '</tr>')
+        for kind, by_per in edges['edges'].items():
+            parts.append(f'<tr><td>{kind.upper()}</td>' + ''.join(
+                f'<td>{"none" if v is None else esc(f"{v:g}")}</td>' for v in by_per.values())
+                + '</tr>')
+        parts.append('</table>')
+    parts.append('<h2>Success maps</h2>')
+    parts += [f'<p><img src="{esc(figure.name)}" alt="{esc(figure.stem)}"></p>' for figure in figures]
+    rule = campaign.spec.success[0]
+    parts.append(f'<h2>Worst runs by {esc(rule.metric)}</h2><p>Each command flies the run again '
+                 'through the graph and records its bag (add <code>--in-process</code> for the '
+                 'loop without ROS).</p><table><tr><th>controller</th><th>case</th><th>values</th>'
+                 f'<th>{esc(rule.metric)}</th><th>status</th><th>command</th></tr>')
+    for kind, runs in document['worst'].items():
+        for run in runs:
+            value = run[rule.metric]
+            shown = f'{value:.3g}' if value is not None else esc(run['error'] or 'not computed')
+            values = ', '.join(f'{esc(k)}={v:g}' if isinstance(v, float) else f'{esc(k)}={esc(str(v))}'
+                               for k, v in run['values'].items())
+            parts.append(f'<tr><td>{kind.upper()}</td><td>{run["case"]}</td><td>{values}</td>'
+                         f'<td>{shown}</td><td>{esc(run["status"])}</td>'
+                         f'<td><code>{esc(run["command"])}</code></td></tr>')
+    parts.append('</table>')
+    return '\n'.join(parts) + '\n'
+
+
+__all__ = ['envelope_edges', 'success_maps', 'worst_runs', 'write_campaign_report']

@@ -1,0 +1,3 @@
+# Malformed on purpose: a list, not a mapping.
+# expect: mapping
+- name: wrong
