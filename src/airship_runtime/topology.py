@@ -8,6 +8,7 @@ from who reads and who writes each topic. Pure data: no rclpy.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -38,7 +39,7 @@ class NodeSpec:
     inputs: tuple[Input, ...]
     outputs: tuple[Topic, ...]
 
-    @property
+    @functools.cached_property
     def is_source(self) -> bool:
         """Steps on its own clock (no input of the step's stamp)."""
         return not any(item.join == 'same' for item in self.inputs)

@@ -22,12 +22,15 @@ import numpy as np
 import zstandard
 from airship_msgs.codec import stamp_ns
 from lz4.frame import decompress as lz4_decompress
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
 from numba import njit
 
-_MESSAGE, _CHUNK, _MESSAGE_INDEX = 0x05, 0x06, 0x07
+_FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _CHUNK_INDEX = (
+    0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08)
+_MAGIC = b'\x89MCAP0\r\n'
 _CHUNK_HEADER = struct.Struct('<BQQQQI')          # opcode, length, start, end, size, crc
+_FOOTER_RECORD = struct.Struct('<BQQQI')          # opcode, length, summary start, offsets, crc
+_RECORD_HEADER = struct.Struct('<BQ')
+_CHUNK_INDEX_TIMES = struct.Struct('<QQQQI')      # start, end, chunk offset, length, map size
 #: Chunks decompressed and gathered at a time, into buffers that are reused: on this machine
 #: the page faults of fresh memory cost as much as the copies.
 BATCH_CHUNKS = 32
@@ -43,6 +46,78 @@ class Decoder(Protocol):
 
 class ChunkError(Exception):
     """The file cannot be read chunk by chunk (no summary: a recorder killed mid-run)."""
+
+
+@dataclass(frozen=True)
+class ChunkIndex:
+    """Where one chunk is and what it holds (the summary's ChunkIndex record; times in ns)."""
+
+    message_start_time: int
+    message_end_time: int
+    chunk_start_offset: int
+    chunk_length: int
+    message_index_length: int
+    uncompressed_size: int
+
+
+@dataclass(frozen=True)
+class Summary:
+    """What the summary section of an MCAP file says: topic and schema name by channel id, and
+    the chunks in file order."""
+
+    topics: dict[int, str]
+    types: dict[str, str]
+    chunks: list[ChunkIndex]
+
+
+def _string(data: bytes, position: int) -> tuple[str, int]:
+    (length,) = struct.unpack_from('<I', data, position)
+    end = position + 4 + length
+    return data[position + 4:end].decode(), end
+
+
+def read_summary(data: bytes) -> Summary:
+    """Parse the summary section of the MCAP file `data` (the footer says where it is; its CRC
+    is checked when the writer set one); ChunkError if there is none or it is not sound."""
+    footer = len(data) - len(_MAGIC) - _FOOTER_RECORD.size
+    if footer < len(_MAGIC) or data[-len(_MAGIC):] != _MAGIC:
+        raise ChunkError('no MCAP footer (the file was cut short)')
+    opcode, _, start, offsets, crc = _FOOTER_RECORD.unpack_from(data, footer)
+    if opcode != _FOOTER or not len(_MAGIC) <= start <= footer:
+        raise ChunkError('no summary to find its chunks by' if opcode == _FOOTER and start == 0
+                         else 'the footer does not point at a summary')
+    if crc and zlib.crc32(data[start:footer + _FOOTER_RECORD.size - 4]) != crc:
+        raise ChunkError('the summary fails its CRC')
+    end = offsets if start < offsets <= footer else footer
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int]] = {}
+    chunks: list[ChunkIndex] = []
+    position = start
+    try:
+        while position + _RECORD_HEADER.size <= end:
+            opcode, length = _RECORD_HEADER.unpack_from(data, position)
+            body = position + _RECORD_HEADER.size
+            if opcode == _SCHEMA:
+                (schema_id,) = struct.unpack_from('<H', data, body)
+                schemas[schema_id] = _string(data, body + 2)[0]
+            elif opcode == _CHANNEL:
+                channel_id, schema_id = struct.unpack_from('<HH', data, body)
+                channels[channel_id] = (_string(data, body + 4)[0], schema_id)
+            elif opcode == _CHUNK_INDEX:
+                first, last, offset, chunk_length, map_size = _CHUNK_INDEX_TIMES.unpack_from(
+                    data, body)
+                rest = body + _CHUNK_INDEX_TIMES.size + map_size
+                (index_length,) = struct.unpack_from('<Q', data, rest)
+                _, after = _string(data, rest + 8)
+                _, uncompressed = struct.unpack_from('<QQ', data, after)
+                chunks.append(ChunkIndex(first, last, offset, chunk_length, index_length,
+                                         uncompressed))
+            position = body + length
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise ChunkError(f'the summary is not sound ({exc})') from None
+    return Summary({channel_id: topic for channel_id, (topic, _) in channels.items()},
+                   {topic: schemas.get(schema_id, '') for topic, schema_id in channels.values()},
+                   sorted(chunks, key=lambda chunk: chunk.chunk_start_offset))
 
 
 @dataclass
@@ -229,16 +304,10 @@ def read_topics(path: Path, decoders: dict[str, Decoder] | None = None) -> Recor
     decoders = decoders or {}
     data = Path(path).read_bytes()
     try:
-        with Path(path).open('rb') as stream:
-            summary = make_reader(stream).get_summary()
-    except (McapError, ValueError, struct.error, EOFError) as exc:
-        raise ChunkError(f'{path}: no readable summary ({exc})') from None
-    if summary is None:
-        raise ChunkError(f'{path}: no summary to find its chunks by')
-    topics = {channel_id: channel.topic for channel_id, channel in summary.channels.items()}
-    types = {channel.topic: summary.schemas[channel.schema_id].name
-             if channel.schema_id in summary.schemas else '' for channel in summary.channels.values()}
-    indexes = sorted(summary.chunk_indexes, key=lambda chunk: chunk.chunk_start_offset)
+        summary = read_summary(data)
+    except ChunkError as exc:
+        raise ChunkError(f'{path}: {exc}') from None
+    topics, types, indexes = summary.topics, summary.types, summary.chunks
     batches = [indexes[i:i + BATCH_CHUNKS] for i in range(0, len(indexes), BATCH_CHUNKS)]
     largest = max((sum(index.uncompressed_size for index in batch) for batch in batches), default=0)
     buffers = (np.empty(largest, np.uint8), np.empty(largest, np.uint8))

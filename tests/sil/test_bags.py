@@ -20,7 +20,7 @@ from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_sil.analysis import bag_scenario
 from airship_sil.bag import bag_metadata, mcap_file, read_run, write_run_bag
-from airship_sil.chunks import read_topics
+from airship_sil.chunks import ChunkError, read_summary, read_topics
 from airship_sil.cli import main
 from airship_sil.graph import resolved_run
 from airship_sil.loop import SIGNALS, run_scenario
@@ -55,6 +55,33 @@ def test_chunks_are_zstd_with_crcs(flown) -> None:
         crc = int.from_bytes(data[chunk.chunk_start_offset + 33:chunk.chunk_start_offset + 37],
                              'little')
         assert crc != 0
+
+
+def test_our_summary_parse_equals_the_mcap_library_s(flown) -> None:
+    bag, _ = flown
+    with mcap_file(bag).open('rb') as stream:
+        theirs = make_reader(stream).get_summary()
+    ours = read_summary(mcap_file(bag).read_bytes())
+    assert ours.topics == {i: channel.topic for i, channel in theirs.channels.items()}
+    assert ours.types == {channel.topic: theirs.schemas[channel.schema_id].name
+                          for channel in theirs.channels.values()}
+    fields = ('message_start_time', 'message_end_time', 'chunk_start_offset', 'chunk_length',
+              'message_index_length', 'uncompressed_size')
+    expected = sorted(theirs.chunk_indexes, key=lambda chunk: chunk.chunk_start_offset)
+    assert [[getattr(c, f) for f in fields] for c in ours.chunks] == \
+        [[getattr(c, f) for f in fields] for c in expected]
+
+
+def test_a_summary_that_fails_its_crc_is_refused(flown, tmp_path: Path) -> None:
+    bag, _ = flown
+    data = bytearray(mcap_file(bag).read_bytes())
+    footer = len(data) - 8 - 29
+    start = int.from_bytes(data[footer + 9:footer + 17], 'little')
+    data[start + 20] ^= 0xFF                                  # a byte of the summary
+    with pytest.raises(ChunkError, match='the summary fails its CRC'):
+        read_summary(bytes(data))
+    with pytest.raises(ChunkError, match='cut short'):
+        read_summary(bytes(data[:-3]))
 
 
 def test_the_chunk_reader_reads_what_rosbags_reads(flown) -> None:

@@ -2,11 +2,12 @@
 campaign.json).
 
 For each pair of axes, a map per controller of the share of runs that hold in each cell (over
-the other axes), and the difference of the last controller against the first; for a single
-axis, that share against it. Sampled axes are cut into `SAMPLE_BINS` equal bins of their
-range. The envelope edge: per value of `envelope.per`, the largest value of `envelope.along`
-up to which every run holds. The worst runs by the first success rule, each with its scenario
-file and the `airship-sil run` command that flies it again through the graph.
+the other axes) and one of the worst value of the first success rule's metric there, each with
+the difference of the last controller against the first; for a single axis, those along it.
+Sampled axes are cut into `SAMPLE_BINS` equal bins of their range. The envelope edge: per
+value of `envelope.per`, the largest value of `envelope.along` up to which every run holds.
+The worst runs by the first success rule, each with its scenario file and the
+`airship-sil run` command that flies it again through the graph.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
 import yaml  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
 
 from airship_sil.campaign.engine import succeeded  # noqa: E402
 from airship_sil.campaign.spec import Campaign  # noqa: E402
@@ -70,20 +72,44 @@ def axis_levels(campaign: Campaign, table: pa.Table, path: str) -> Levels:
                   [float(b) for b in edges[1:]])
 
 
+def _cells(values: np.ndarray, rows: np.ndarray, levels: tuple[np.ndarray, ...],
+           shape: tuple[int, ...], reduce: str) -> np.ndarray:
+    """Per cell of `levels`, the mean ('mean') or the largest ('max') of the finite `values` of
+    `rows` (NaN where there is none)."""
+    count, total = np.zeros(shape), np.zeros(shape) if reduce == 'mean' else np.full(shape, -np.inf)
+    finite = rows & np.isfinite(values)
+    cells = tuple(level[finite] for level in levels)
+    np.add.at(count, cells, 1.0)
+    (np.add if reduce == 'mean' else np.maximum).at(total, cells, values[finite])
+    with np.errstate(invalid='ignore'):
+        return np.where(count > 0, total / (np.maximum(count, 1.0) if reduce == 'mean' else 1.0),
+                        np.nan)
+
+
 def _share(held: np.ndarray, rows: np.ndarray, levels: tuple[np.ndarray, ...],
            shape: tuple[int, ...]) -> np.ndarray:
     """The share of runs that hold per cell of `levels` (NaN where there is none)."""
-    count, hold = np.zeros(shape), np.zeros(shape)
-    cells = tuple(level[rows] for level in levels)
-    np.add.at(count, cells, 1.0)
-    np.add.at(hold, cells, held[rows].astype(float))
-    with np.errstate(invalid='ignore'):
-        return np.where(count > 0, hold / np.maximum(count, 1.0), np.nan)
+    return _cells(held.astype(float), rows, levels, shape, 'mean')
 
 
-def success_maps(campaign: Campaign, table: pa.Table, held: np.ndarray,
-                 out: Path) -> list[Path]:
-    """The maps (PNG) of every pair of axes, or the share along a single axis."""
+@dataclass(frozen=True)
+class Quantity:
+    """What a map shows per cell: the share of runs that hold, or the worst value of a metric."""
+
+    name: str
+    label: str
+    values: np.ndarray
+    reduce: str
+    limits: tuple[float, float] | None
+    colours: str
+    higher_is_better: bool
+    #: A logarithmic colour scale (errors span decades between holding and losing the track).
+    log: bool = False
+
+
+def maps(campaign: Campaign, table: pa.Table, quantity: Quantity, out: Path) -> list[Path]:
+    """For every pair of axes a map of `quantity` per controller and the difference of the last
+    controller against the first (PNG); for a single axis, `quantity` along it."""
     controllers = list(campaign.spec.controllers)
     kinds = _column(table, 'controller')
     levels = {path: axis_levels(campaign, table, path) for path in campaign.axes}
@@ -94,41 +120,62 @@ def success_maps(campaign: Campaign, table: pa.Table, held: np.ndarray,
         level, labels = levels[path].index, levels[path].labels
         figure, axis = plt.subplots(figsize=(7, 4))
         for kind in controllers:
-            share = _share(held, kinds == kind, (level,), (len(labels),))
-            axis.plot(range(len(labels)), share, 'o-', label=kind.upper())
-        axis.set(xticks=range(len(labels)), xlabel=path, ylabel='share of runs that hold',
-                 ylim=(-0.05, 1.05))
+            axis.plot(range(len(labels)), _cells(quantity.values, kinds == kind, (level,),
+                                                 (len(labels),), quantity.reduce),
+                      'o-', label=kind.upper())
+        axis.set(xticks=range(len(labels)), xlabel=path, ylabel=quantity.label)
         axis.set_xticklabels(labels, rotation=45)
         axis.legend()
-        figures.append(_save(figure, out / 'success-1d.png'))
+        figures.append(_save(figure, out / f'{quantity.name}-{_slug(path)}.png'))
     for first, second in itertools.combinations(axes, 2):
-        row_level, row_labels = levels[first].index, levels[first].labels
-        column_level, column_labels = levels[second].index, levels[second].labels
-        shape = (len(row_labels), len(column_labels))
-        maps = {kind: _share(held, kinds == kind, (row_level, column_level), shape)
-                for kind in controllers}
-        panels = list(maps.items())
+        shape = (len(levels[first].labels), len(levels[second].labels))
+        cells = (levels[first].index, levels[second].index)
+        per_kind = {kind: _cells(quantity.values, kinds == kind, cells, shape, quantity.reduce)
+                    for kind in controllers}
+        panels = [(kind.upper(), values, False) for kind, values in per_kind.items()]
         if len(controllers) > 1:
             panels.append((f'{controllers[-1].upper()} - {controllers[0].upper()}',
-                           maps[controllers[-1]] - maps[controllers[0]]))
+                           per_kind[controllers[-1]] - per_kind[controllers[0]], True))
         figure, plots = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.0),
                                      squeeze=False, constrained_layout=True)
-        for axis, (title, share) in zip(plots[0], panels):
-            difference = ' - ' in title
-            image = axis.imshow(share, origin='lower', aspect='auto', vmin=-1 if difference else 0,
-                                vmax=1, cmap='RdBu' if difference else 'RdYlGn')
-            for (i, j), value in np.ndenumerate(share):
+        finite = np.concatenate([v[np.isfinite(v)] for v in per_kind.values()])
+        low, high = quantity.limits or ((float(np.min(finite)), float(np.max(finite)))
+                                        if finite.size else (0.0, 1.0))
+        log = quantity.log and low > 0
+        spread = max(abs(low), abs(high))
+        for axis, (title, values, difference) in zip(plots[0], panels):
+            if difference:
+                scale = {'vmin': -spread, 'vmax': spread,
+                         'cmap': 'RdBu' if quantity.higher_is_better else 'RdBu_r'}
+            elif log:
+                scale = {'norm': LogNorm(low, high), 'cmap': quantity.colours}
+            else:
+                scale = {'vmin': low, 'vmax': high, 'cmap': quantity.colours}
+            image = axis.imshow(values, origin='lower', aspect='auto', **scale)
+            for (i, j), value in np.ndenumerate(values):
                 if math.isfinite(value):
-                    axis.text(j, i, f'{value:.2g}', ha='center', va='center', fontsize=7)
-            axis.set(title=title.upper(), xlabel=second, ylabel=first,
+                    axis.text(j, i, f'{value:.3g}', ha='center', va='center', fontsize=6.5)
+            axis.set(title=title, xlabel=second, ylabel=first,
                      xticks=range(shape[1]), yticks=range(shape[0]))
-            axis.set_xticklabels(column_labels, rotation=45, fontsize=7)
-            axis.set_yticklabels(row_labels, fontsize=7)
-            figure.colorbar(image, ax=axis, shrink=0.8,
-                            label='difference in share' if difference else 'share of runs that hold')
-        name = f'success-{_slug(first)}-{_slug(second)}.png'
-        figures.append(_save(figure, out / name))
+            axis.set_xticklabels(levels[second].labels, rotation=45, fontsize=7)
+            axis.set_yticklabels(levels[first].labels, fontsize=7)
+            label = f'difference of {quantity.label}' if difference else quantity.label
+            figure.colorbar(image, ax=axis, shrink=0.8, label=label)
+        figures.append(_save(figure, out / f'{quantity.name}-{_slug(first)}-{_slug(second)}.png'))
     return figures
+
+
+def quantities(campaign: Campaign, table: pa.Table, held: np.ndarray) -> list[Quantity]:
+    """What the maps show: the share of runs that hold, and the worst value of the metric of the
+    first success rule (the largest for an `at_most` rule, else the smallest)."""
+    rule = campaign.spec.success[0]
+    metric = _column(table, f'{METRIC_PREFIX}{rule.metric}').astype(float)
+    sign = 1.0 if rule.at_most is not None else -1.0
+    return [Quantity('success', 'share of runs that hold', held.astype(float), 'mean',
+                     (0.0, 1.0), 'RdYlGn', higher_is_better=True),
+            Quantity('worst', f'worst {rule.metric}' + ('' if sign > 0 else ' (negated)'),
+                     sign * metric, 'max', None, 'viridis_r', higher_is_better=False,
+                     log=sign > 0)]
 
 
 def envelope_edges(campaign: Campaign, table: pa.Table, held: np.ndarray) -> dict[str, Any]:
@@ -163,11 +210,14 @@ def envelope_figure(edges: dict[str, Any], out: Path) -> Path | None:
     figure, axis = plt.subplots(figsize=(7, 4))
     for kind, by_per in edges['edges'].items():
         labels = list(by_per)
-        values = [np.nan if v is None else v for v in by_per.values()]
-        axis.plot(range(len(labels)), values, 'o-', label=kind.upper())
+        values = np.array([np.nan if v is None else v for v in by_per.values()], dtype=float)
+        line, = axis.plot(range(len(labels)), values, 'o-', label=kind.upper())
+        none = np.flatnonzero(np.isnan(values))              # fails at the smallest value
+        axis.plot(none, np.zeros(len(none)), 'x', color=line.get_color(), markersize=9)
         axis.set_xticks(range(len(labels)))
         axis.set_xticklabels(labels)
-    axis.set(xlabel=edges['per'] or '', ylabel=f'largest {edges["along"]} that holds')
+    axis.set(xlabel=edges['per'] or '', ylabel=f'largest {edges["along"]} that holds',
+             title='x: fails at the smallest value', ylim=(-0.1, None))
     axis.legend()
     return _save(figure, out / 'envelope.png')
 
@@ -233,7 +283,8 @@ def write_campaign_report(campaign: Campaign, table: pa.Table, out: Path,
     """report.html, its PNGs and campaign.json of the stored rows `table` in `out`."""
     rows = table.to_pylist()
     held = np.array([succeeded(row, campaign.spec.success) for row in rows], dtype=bool)
-    figures = success_maps(campaign, table, held, out)
+    figures = [path for quantity in quantities(campaign, table, held)
+               for path in maps(campaign, table, quantity, out)]
     edges = envelope_edges(campaign, table, held)
     envelope = envelope_figure(edges, out)
     worst = worst_runs(campaign, table, out, command_flags)
@@ -278,7 +329,8 @@ def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> 
                 + '</tr>')
         parts.append('</table>')
     parts.append('<h2>Success maps</h2>')
-    parts += [f'<p><img src="{esc(figure.name)}" alt="{esc(figure.stem)}"></p>' for figure in figures]
+    parts += [f'<p><img src="{esc(figure.name)}" alt="{esc(figure.stem)}"></p>'
+              for figure in figures]
     rule = campaign.spec.success[0]
     parts.append(f'<h2>Worst runs by {esc(rule.metric)}</h2><p>Each command flies the run again '
                  'through the graph and records its bag (add <code>--in-process</code> for the '
@@ -288,8 +340,8 @@ def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> 
         for run in runs:
             value = run[rule.metric]
             shown = f'{value:.3g}' if value is not None else esc(run['error'] or 'not computed')
-            values = ', '.join(f'{esc(k)}={v:g}' if isinstance(v, float) else f'{esc(k)}={esc(str(v))}'
-                               for k, v in run['values'].items())
+            values = ', '.join(f'{esc(k)}={v:g}' if isinstance(v, float) else
+                               f'{esc(k)}={esc(str(v))}' for k, v in run['values'].items())
             parts.append(f'<tr><td>{kind.upper()}</td><td>{run["case"]}</td><td>{values}</td>'
                          f'<td>{shown}</td><td>{esc(run["status"])}</td>'
                          f'<td><code>{esc(run["command"])}</code></td></tr>')
@@ -297,4 +349,4 @@ def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> 
     return '\n'.join(parts) + '\n'
 
 
-__all__ = ['envelope_edges', 'success_maps', 'worst_runs', 'write_campaign_report']
+__all__ = ['envelope_edges', 'maps', 'worst_runs', 'write_campaign_report']

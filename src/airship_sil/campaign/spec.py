@@ -140,12 +140,14 @@ class CampaignFile:
 
     def __post_init__(self) -> None:
         if not self.controllers or len(set(self.controllers)) != len(self.controllers):
-            raise ValueError(f'controllers {list(self.controllers)}: give smc and/or usmc, once each')
+            raise ValueError(f'controllers {list(self.controllers)}: give smc and/or usmc, '
+                             'once each')
         if not self.success:
             raise ValueError('success is empty: give at least one rule')
         for path, values in self.grid.items():
             if isinstance(values, tuple) and not 1 <= len(values) <= MAX_AXIS_VALUES:
-                raise ValueError(f'grid.{path}: {len(values)} values; 1 to {MAX_AXIS_VALUES} allowed')
+                raise ValueError(f'grid.{path}: {len(values)} values; 1 to {MAX_AXIS_VALUES} '
+                                 'allowed')
         sampled = set(self.samples.ranges) if self.samples else set()
         for path in (set(self.grid) & sampled) | (set(self.set) & (set(self.grid) | sampled)):
             raise ValueError(f'{path} is given by more than one of set, grid and samples')

@@ -47,7 +47,8 @@ def flatten(document: Any, prefix: str = '') -> dict[str, Any]:
     if isinstance(document, dict):
         items = document.items()
     elif isinstance(document, list) and all(isinstance(v, dict) and 'name' in v for v in document):
-        items = ((item['name'], {k: v for k, v in item.items() if k != 'name'}) for item in document)
+        items = ((item['name'], {k: v for k, v in item.items() if k != 'name'})
+                 for item in document)
     elif isinstance(document, list):
         items = enumerate(document)
     else:
