@@ -1,5 +1,5 @@
 """Bags of a 200 s run at 500 Hz (100k steps, 11 topics, 1.1M messages): reading and decoding
-them (target <= 1.5 s, >= 1M messages/s), the metrics (<= 0.2 s), their size against the bags
+them (target <= 1.5 s, >= 1M messages/s; the median of READS reads), the metrics (<= 0.2 s), their size against the bags
 of before (rosbags' own MCAP writer: chunks uncompressed, flushed every 0.02 s), and what the
 recorder pays per message to write them, before and after; all measured in one run.
 
@@ -10,6 +10,7 @@ Figures go to benchmarks/results/analysis.json. `python benchmarks/bench_analysi
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -26,6 +27,8 @@ from airship_sil.loop import RunLog, run_scenario
 from airship_sil.metrics import metrics_document
 from airship_sil.report import write_figures
 
+#: Reads of the bag timed; the median is the figure (this machine's timings vary by half).
+READS = 7
 #: Steps of the sample on which the two writers are timed against each other.
 SAMPLE_STEPS = 5000
 
@@ -85,9 +88,12 @@ def main() -> None:
     write_s = time.perf_counter() - start
     observation_points = make_trajectory(scenario.trajectory).observation_points
     read_run(bag, observation_points)                             # numba caches, file cache
-    start = time.perf_counter()
-    recorded = read_run(bag, observation_points)
-    read_s = time.perf_counter() - start
+    reads = []
+    for _ in range(READS):
+        start = time.perf_counter()
+        recorded = read_run(bag, observation_points)
+        reads.append(time.perf_counter() - start)
+    read_s = statistics.median(reads)
     messages = sum(len(topic) for topic in read_topics(next(bag.glob('*.mcap'))).topics.values())
     start = time.perf_counter()
     with Reader(bag) as reader:
@@ -108,7 +114,9 @@ def main() -> None:
         'bag_size_MB': round(sum(p.stat().st_size for p in bag.iterdir()) / 1e6, 1),
         'write_run_bag_s': round(write_s, 1),
         'read_and_decode_s': round(read_s, 3), 'target_read_and_decode_s': 1.5,
+        'read_and_decode_each_s': [round(seconds, 3) for seconds in reads],
         'read_messages_per_s': round(messages / read_s),
+        'read_messages_per_s_fastest': round(messages / min(reads)),
         'rosbags_read_s': round(rosbags_s, 2), 'rosbags_messages': rosbags_messages,
         'read_speedup_over_rosbags': round(rosbags_s / read_s, 1),
         'metrics_s': round(metrics_s, 3), 'target_metrics_s': 0.2,

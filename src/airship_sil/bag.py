@@ -202,17 +202,14 @@ class _StateCodec:
     def __init__(self) -> None:
         self._codec = convert.topic_codec(contract.CONTROLLER_STATE)
 
-    def fitting(self, rows: np.ndarray) -> np.ndarray:
+    def decode_fitting(self, rows: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         if len(rows):
             try:
                 self._codec = convert.topic_codec(contract.CONTROLLER_STATE,
                                                   _controller(rows[0].tobytes()))
-            except CodecError:
-                return np.zeros(len(rows), bool)
-        return self._codec.fitting(rows)
-
-    def decode_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        return self._codec.decode_rows(rows)
+            except CodecError:                       # not a controller of ours: none fits
+                return np.zeros(len(rows), bool), {}
+        return self._codec.decode_fitting(rows)
 
 
 def read_run(path: Path, observation_points: dict[str, float],

@@ -37,11 +37,9 @@ BATCH_CHUNKS = 32
 
 class Decoder(Protocol):
     """What decodes one topic: which rows of an (n, width) uint8 array (n messages) have its
-    layout, and their arrays (a contract codec is one)."""
+    layout, and the arrays of those (a contract codec is one)."""
 
-    def fitting(self, rows: np.ndarray) -> np.ndarray: ...
-
-    def decode_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]: ...
+    def decode_fitting(self, rows: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]: ...
 
 
 class ChunkError(Exception):
@@ -179,7 +177,9 @@ class _Gathered:
     def finish(self) -> TopicMessages:
         decoded = ({key: np.concatenate([part[key] for part in self.decoded])
                     for key in self.decoded[0]} if self.decoded else None)
-        return TopicMessages(np.concatenate(self.times), np.concatenate(self.stamps), self.first,
+        empty = np.empty(0, np.int64)                    # not one message had the layout
+        return TopicMessages(np.concatenate(self.times) if self.times else empty,
+                             np.concatenate(self.stamps) if self.stamps else empty, self.first,
                              decoded, self.items, self.skipped)
 
 
@@ -368,13 +368,14 @@ def _take_batch(buffer: np.ndarray, walks: list[tuple[np.ndarray, ...]],
             if topic.rows.size < near.size * width:
                 topic.rows = np.empty(near.size * width * 5 // 4, np.uint8)
             rows = _gather_rows(buffer, chosen_offsets[near], chosen_lengths[near], width, topic.rows)
-            fit = decoder.fitting(rows)
+            fit, decoded = decoder.decode_fitting(rows)
             if not fit.all():
                 rows, near = rows[fit], near[fit]
             topic.skipped += chosen.size - near.size
-            topic.times.append(times[chosen[near]])
-            topic.stamps.append(_stamps(rows))
-            topic.decoded.append(decoder.decode_rows(rows))
+            if near.size:
+                topic.times.append(times[chosen[near]])
+                topic.stamps.append(_stamps(rows))
+                topic.decoded.append(decoded)
         else:
             topic.times.append(times[chosen])
             items = [buffer[offset:offset + length].tobytes()

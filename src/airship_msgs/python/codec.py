@@ -431,16 +431,12 @@ class Layout:
                 fit &= np.all(rows[:, part] == np.frombuffer(expected, np.uint8), axis=1)
         return fit
 
-    def decode_rows(self, rows: np.ndarray) -> np.ndarray:
-        """Records of many messages given as the rows of one (n, size) uint8 array (a bag
-        reader's gather), checked at once; CodecError if they do not have this layout."""
-        if rows.ndim != 2 or rows.shape[1] not in self._sizes:
-            raise CodecError(f'messages of {rows.shape[-1]} bytes do not have the layout of '
-                             f'{self.message_class.__name__}')
-        if not self.fitting(rows).all():
-            raise CodecError(f'messages do not have the layout of '
-                             f'{self.message_class.__name__} (a string or a count differs)')
-        return np.ascontiguousarray(rows).view(self._dtype_of(rows.shape[1]))[:, 0]
+    def decode_fitting(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Which rows of an (n, width) uint8 array (a bag reader's gather) have this layout
+        (`fitting`, checked once), and the records of those rows."""
+        fit = self.fitting(rows)
+        kept = rows if fit.all() else rows[fit]
+        return fit, np.ascontiguousarray(kept).view(self._dtype_of(kept.shape[1]))[:, 0]
 
     def _dtype_of(self, itemsize: int) -> np.dtype:
         """The record dtype for messages of `itemsize` bytes (as serialised, or padded)."""

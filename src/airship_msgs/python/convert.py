@@ -109,14 +109,11 @@ class MessageCodec:
         records = self.layout.decode_many(messages)
         return self.from_fields({name: records[name] for name in self.fields})
 
-    def fitting(self, rows: np.ndarray) -> np.ndarray:
-        """Which rows of an (n, size) uint8 array are messages of the contract's shape."""
-        return self.layout.fitting(rows)
-
-    def decode_rows(self, rows: np.ndarray) -> Arrays:
-        """As `decode_many`, for messages given as the rows of one (n, size) uint8 array."""
-        records = self.layout.decode_rows(rows)
-        return self.from_fields({name: records[name] for name in self.fields})
+    def decode_fitting(self, rows: np.ndarray) -> tuple[np.ndarray, Arrays]:
+        """Which rows of an (n, size) uint8 array are messages of the contract's shape, and
+        the arrays of those (as `decode_many`)."""
+        fit, records = self.layout.decode_fitting(rows)
+        return fit, self.from_fields({name: records[name] for name in self.fields})
 
 
 class ClockCodec(MessageCodec):
