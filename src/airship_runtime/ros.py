@@ -170,7 +170,7 @@ class NodeRuntime(Node):
         kind = getattr(self.step_function, 'kind', 'usmc')
         self._codecs = {topic.name: convert.topic_codec(topic, kind)
                         for topic in (*self.spec.outputs, *(i.topic for i in self.spec.inputs))}
-        qos = ros_qos(contract.LOCKSTEP_QOS)
+        qos = ros_qos(contract.OUTPUT_QOS)
         self._outputs = [(topic.name, self.create_publisher(message_class(topic.type_name),
                                                               topic.name, qos))
                          for topic in self.spec.outputs]

@@ -416,7 +416,7 @@ def campaign(args: argparse.Namespace) -> int:
         store = ResultStore(out / 'rows', columns)
         (out / 'campaign.yaml').write_text(plan.source.read_text())
         write_run_json(out, sys.argv, campaign=plan.spec.name, runs=len(plan.cases),
-                       resumed=args.resume)
+                       earlier=earlier_invocations(out))
         where = f'the Dask scheduler at {args.scheduler}' if args.scheduler else \
             f'{workers} local workers'
         print(f'campaign {plan.spec.name}: {len(plan.cases)} runs '
@@ -451,6 +451,17 @@ def campaign(args: argparse.Namespace) -> int:
               f'{counts["error"] + counts["lost"]} failed)')
     print(f'campaign directory: {out} (rows: rows/, report: {report.name})')
     return 0
+
+
+def earlier_invocations(out: Path) -> list[dict]:
+    """What run.json said of the invocations before this one (a resumed campaign): revision,
+    command, start, end and status of each."""
+    try:
+        record = json.loads((out / 'run.json').read_text())
+    except (OSError, ValueError):
+        return []
+    keys = ('revision', 'command', 'started_utc', 'ended_utc', 'status')
+    return [*record.get('earlier', []), {key: record.get(key) for key in keys}]
 
 
 def campaign_directory(args: argparse.Namespace, name: str) -> Path:

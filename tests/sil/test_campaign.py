@@ -155,6 +155,8 @@ def test_a_killed_campaign_resumed_flies_only_the_missing_runs(
     assert result.returncode == 0, result.stderr
     assert f'8 runs ({len(before)} stored)' in result.stderr
     assert json.loads((out / 'campaign.json').read_text())['engine']['runs_flown'] == 8 - len(before)
+    record = json.loads((out / 'run.json').read_text())
+    assert record['status'] == 'complete' and record['earlier'][0]['status'] == 'running'
     for name, mtime in before.items():                      # what was stored stays as it was
         assert (out / 'rows' / name).stat().st_mtime_ns == mtime
     resumed, uninterrupted = rows(out), rows(flown)

@@ -28,13 +28,18 @@ class Qos:
     depth: int
 
 
-#: The lockstep loop: every message of every step is delivered, in order. The depth lets the
-#: recorder fall up to one second (500 steps) behind without losing a message.
+#: The lockstep loop's inputs: every message of every step is delivered, in order (the join
+#: keeps the loop's nodes within a step of each other; 500 steps is room to spare).
 LOCKSTEP_QOS = Qos(reliable=True, depth=500)
 #: The recorder: reliable, and deep enough to hold ten seconds of every topic (a loop on the
 #: same cores can outrun it for a while: two composed graphs on 2 cores lost one message of
 #: 22,000 with a depth of two seconds).
 RECORDER_QOS = Qos(reliable=True, depth=5000)
+#: What the nodes publish with: reliable, and a writer history as deep as the recorder's queue.
+#: The loop runs ahead of the recorder as far as the writers keep what it has not acknowledged:
+#: with the lockstep depth (500 steps, 0.25 s of the composed graph), a composed graph beside
+#: another on 2 cores lost 2 /clock messages of 2000 to its recorder.
+OUTPUT_QOS = Qos(reliable=True, depth=RECORDER_QOS.depth)
 #: Inputs from a real vehicle: best effort, the newest five (ROS's sensor-data profile).
 SENSOR_QOS = Qos(reliable=False, depth=5)
 #: Inputs of the loop in real time: reliable, but only the newest sample is kept, so a node that
