@@ -234,7 +234,7 @@ def set_field(data: dict[str, Any], path: str, value: Any) -> None:
     for part in parts[:-1]:
         container, key = _item(node, part, path)
         if isinstance(container, dict) and not isinstance(container.get(key), (dict, list)):
-            if key in container:
+            if container.get(key) is not None:             # absent or null: a new mapping
                 raise ConfigError(f'{path}: {part!r} is a value, not a mapping or list')
             container[key] = {}
         node = container[key]
