@@ -55,7 +55,7 @@ def test_latin_hypercube_samples_are_seeded_stratified_and_in_range() -> None:
         assert sorted(strata) == list(range(10)), name          # one sample in each tenth
 
 
-def test_cases_are_the_grid_times_the_samples_each_flown_by_every_controller(tmp_path: Path) -> None:
+def test_cases_are_the_grid_times_the_samples_flown_by_every_controller(tmp_path: Path) -> None:
     path = tmp_path / 'c.yaml'
     path.write_text('name: c\nscenario: paper\ngrid:\n  seed: [1, 2]\n'
                     'samples:\n  count: 3\n  seed: 0\n  ranges:\n'
