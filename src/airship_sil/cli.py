@@ -59,6 +59,8 @@ class Interrupted(Exception):
 #: for a graph run the bag's messages while they are read (11 topics of CDR, measured ~3.2 kB).
 LOG_BYTES_PER_STEP = 109 * 8
 BAG_BYTES_PER_STEP = 4096
+#: Memory of a campaign's worker process before its run's log (measured: about 350 MB resident).
+WORKER_BYTES = 400 * 2**20
 #: `analyse` wrote everything, but chunks of a bag failed their CRC (their messages are lost).
 DAMAGED_BAG_EXIT = 3
 REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
@@ -412,6 +414,9 @@ def campaign(args: argparse.Namespace) -> int:
     check_rules(plan.spec.success, columns, plan.source)
     out = campaign_directory(args, plan.spec.name)
     workers = args.workers or os.cpu_count() or 1
+    if args.scheduler is None:
+        check_worker_memory(workers, max(case.scenario['duration_s'] / case.scenario['step_s']
+                                         for case in plan.cases))
     with dask_client(workers, args.scheduler) as client:
         store = ResultStore(out / 'rows', columns)
         (out / 'campaign.yaml').write_text(plan.source.read_text())
@@ -451,6 +456,16 @@ def campaign(args: argparse.Namespace) -> int:
               f'{counts["error"] + counts["lost"]} failed)')
     print(f'campaign directory: {out} (rows: rows/, report: {report.name})')
     return 0
+
+
+def check_worker_memory(workers: int, steps: float) -> None:
+    """ConfigError if `workers` local workers, each holding the log of a run of `steps` steps,
+    need more memory than is free."""
+    needed = workers * (WORKER_BYTES + steps * LOG_BYTES_PER_STEP)
+    available = available_memory_bytes()
+    if available is not None and needed > 0.8 * available:
+        raise ConfigError(f'--workers {workers}: they need about {needed / 2**30:.1f} GiB, and '
+                          f'{available / 2**30:.1f} GiB are free; give fewer workers')
 
 
 def earlier_invocations(out: Path) -> list[dict]:

@@ -78,7 +78,8 @@ def test_a_campaign_writes_a_row_per_run_and_the_report(flown: Path) -> None:
         assert row['scenario.disturbances.wind.speed_m_s'] in (1.0, 3.0)
         scenario = json.loads(row['scenario'])
         assert scenario['initial_state']['speed_m_s'] == row['scenario.initial_state.speed_m_s']
-        assert scenario['disturbances'][0]['speed_m_s'] == row['scenario.disturbances.wind.speed_m_s']
+        wind = row['scenario.disturbances.wind.speed_m_s']
+        assert scenario['disturbances'][0]['speed_m_s'] == wind
         assert json.loads(row['controller_parameters'])['kind'] == row['controller']
         assert row['wall_time_s'] > 0
         error = row[f'{METRIC_PREFIX}whole_run.horizontal_error_m.max']
@@ -154,7 +155,8 @@ def test_a_killed_campaign_resumed_flies_only_the_missing_runs(
                               '--scheduler', cluster.scheduler_address)
     assert result.returncode == 0, result.stderr
     assert f'8 runs ({len(before)} stored)' in result.stderr
-    assert json.loads((out / 'campaign.json').read_text())['engine']['runs_flown'] == 8 - len(before)
+    engine = json.loads((out / 'campaign.json').read_text())['engine']
+    assert engine['runs_flown'] == 8 - len(before)
     record = json.loads((out / 'run.json').read_text())
     assert record['status'] == 'complete' and record['earlier'][0]['status'] == 'running'
     for name, mtime in before.items():                      # what was stored stays as it was
@@ -185,3 +187,12 @@ def test_an_unreachable_scheduler_is_one_line(campaign_file: Path, tmp_path: Pat
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert 'no Dask scheduler answers there' in lines[-1] and 'Traceback' not in result.stderr
+
+
+def test_more_local_workers_than_memory_holds_are_refused(campaign_file: Path, tmp_path: Path,
+                                                          capsys) -> None:
+    out = tmp_path / 'c'
+    code = main(['campaign', str(campaign_file), '--out', str(out), '--workers', '1000'])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and 'give fewer workers' in err[0]
+    assert not out.exists()
