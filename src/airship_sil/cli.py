@@ -425,14 +425,14 @@ def campaign(args: argparse.Namespace) -> int:
         where = f'the Dask scheduler at {args.scheduler}' if args.scheduler else \
             f'{workers} local workers'
         print(f'campaign {plan.spec.name}: {len(plan.cases)} runs '
-              f'({len(store.keys() & {case.key for case in plan.cases})} stored), on {where}; '
+              f'({len(store.finished() & {case.key for case in plan.cases})} stored), on {where}; '
               f'rows in {store.directory}', file=sys.stderr)
         start = time.perf_counter()
         try:
             flown_s = fly_with_progress(plan, store, client, args.quiet)
         except KeyboardInterrupt:
             mark_run(out, 'interrupted')
-            stored = len(store.keys() & {case.key for case in plan.cases})
+            stored = len(store.finished() & {case.key for case in plan.cases})
             print(f'airship-sil: campaign interrupted: {stored} of {len(plan.cases)} runs stored '
                   f'in {store.directory}; `airship-sil campaign {args.file} --out {out} --resume` '
                   'flies the rest', file=sys.stderr)
@@ -498,7 +498,7 @@ def fly_with_progress(plan: Campaign, store: ResultStore, client: Any, quiet: bo
 
     console = Console(stderr=True)
     total = len(plan.cases)
-    done = len(store.keys() & {case.key for case in plan.cases})
+    done = len(store.finished() & {case.key for case in plan.cases})
     display = (TextColumn('{task.description}'), BarColumn(),
                TextColumn('{task.completed}/{task.total}'), TextColumn('{task.fields[status]}'),
                TimeRemainingColumn())

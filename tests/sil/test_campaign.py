@@ -196,3 +196,40 @@ def test_more_local_workers_than_memory_holds_are_refused(campaign_file: Path, t
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and 'give fewer workers' in err[0]
     assert not out.exists()
+
+
+def test_a_run_whose_worker_dies_is_lost_and_flown_again_on_resume(tmp_path: Path) -> None:
+    """The worker flying one run exits: that run is stored as `lost` (and any other on that
+    worker then), the campaign goes on, and --resume flies what was lost."""
+    import dask
+    from distributed import Client, LocalCluster, WorkerPlugin
+
+    path = tmp_path / 'three.yaml'
+    path.write_text(CAMPAIGN.replace('[5.0, 15.0]', '[5.0]')
+                    .replace('[1.0, 3.0]', '[1.0, 2.0, 3.0]')
+                    .replace('name: small', 'name: three') + 'controllers: [usmc]\n')
+    doomed = f'airship-run-{load_campaign(path).cases[0].key}'
+
+    class DieOnRun(WorkerPlugin):                  # local: pickled by value to the workers
+        def transition(self, key: str, start: str, finish: str, **kwargs: object) -> None:
+            if key == doomed and finish == 'executing':
+                os._exit(3)
+
+    out = tmp_path / 'out'
+    with dask.config.set({'distributed.scheduler.allowed-failures': 0}), \
+            LocalCluster(n_workers=1, threads_per_worker=1, host='127.0.0.1',
+                         dashboard_address=None) as cluster, Client(cluster) as client:
+        client.register_plugin(DieOnRun())
+        result = campaign_cli(str(path), '--out', str(out), '--scheduler',
+                              cluster.scheduler_address)
+    assert result.returncode == 0, result.stderr
+    first = {row['key']: row for row in rows(out)}
+    assert len(first) == 3
+    lost = first[doomed.removeprefix('airship-run-')]
+    assert lost['status'] == 'lost' and 'KilledWorker' in lost['error']
+    assert lost['success'] is False
+    result = campaign_cli(str(path), '--out', str(out), '--resume', '--workers', '1')
+    assert result.returncode == 0, result.stderr
+    lost_before = sum(row['status'] == 'lost' for row in first.values())
+    assert f'3 runs ({3 - lost_before} stored)' in result.stderr
+    assert [row['status'] for row in rows(out)] == ['ok', 'ok', 'ok']

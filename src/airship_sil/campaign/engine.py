@@ -125,11 +125,12 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator[Any]:
 
 def fly_campaign(campaign: Campaign, store: ResultStore, client: Any,
                  on_row: Callable[[dict[str, Any]], None]) -> int:
-    """Fly the runs of `campaign` not yet in `store` on `client`'s workers, storing each row
-    as it comes back and handing it to `on_row`; the number of runs flown."""
+    """Fly the runs of `campaign` not yet finished in `store` (missing, or lost with their
+    worker) on `client`'s workers, storing each row as it comes back and handing it to
+    `on_row`; the number of runs flown."""
     from distributed import as_completed
 
-    stored = store.keys()
+    stored = store.finished()
     pending = [case for case in campaign.cases if case.key not in stored]
     futures = {client.submit(fly_case, case, key=f'airship-run-{case.key}', pure=False): case
                for case in pending}

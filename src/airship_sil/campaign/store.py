@@ -4,7 +4,8 @@ A row holds the case (index, controller, key, axis values), the resolved scenari
 parameters (JSON), how it went (status, error, wall time, worker) and every metric of
 metrics.json, flattened to dotted names (`whole_run.horizontal_error_m.max`, windows by name).
 Each row is written to a file of its own and renamed into place, so a killed campaign loses
-only the runs in flight, never a finished one, and never leaves half a file in the dataset.
+only the runs in flight, never a finished one, and never leaves half a file in the dataset. A
+resumed campaign flies again only what is missing and what was lost with its worker.
 """
 
 from __future__ import annotations
@@ -120,6 +121,13 @@ class ResultStore:
         """Keys of the runs stored."""
         return {path.stem for path in self.directory.glob('*.parquet')}
 
+    def finished(self) -> set[str]:
+        """Keys of the runs stored that need not be flown again: all but those whose worker
+        died (`lost`: a machine's failure, not the run's)."""
+        table = self.table(columns=['key', 'status'])
+        keys, statuses = table.column('key').to_pylist(), table.column('status').to_pylist()
+        return {key for key, status in zip(keys, statuses) if status != 'lost'}
+
     def write(self, row: dict[str, Any]) -> Path:
         """Store one run's row (its columns outside the schema are dropped), atomically."""
         table = pa.Table.from_pylist([{name: _cell(row.get(name)) for name in self.schema.names}],
@@ -130,15 +138,18 @@ class ResultStore:
         os.replace(partial, path)
         return path
 
-    def table(self, keys: set[str] | None = None) -> pa.Table:
-        """The stored rows (of `keys` only, if given), ordered by case and controller."""
+    def table(self, keys: set[str] | None = None, columns: list[str] | None = None) -> pa.Table:
+        """The stored rows (of `keys` only, if given; all columns, or `columns`), ordered by
+        case and controller."""
         paths = sorted(self.directory.glob('*.parquet'))
         if keys is not None:
             paths = [path for path in paths if path.stem in keys]
         if not paths:
-            return self.schema.empty_table()
+            return self.schema.empty_table().select(columns or self.schema.names)
         table = ds.dataset([str(path) for path in paths], schema=self.schema,
-                           format='parquet').to_table()
+                           format='parquet').to_table(columns=columns)
+        if 'case' not in table.column_names:
+            return table
         return table.sort_by([('case', 'ascending'), ('controller', 'ascending')])
 
 
