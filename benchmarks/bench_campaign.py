@@ -50,7 +50,7 @@ def fly(workers: int, folder: Path) -> dict[str, float]:
         ready = time.perf_counter()
         store = ResultStore(folder / f'rows-{workers}', schema(plan))
         rows: list[dict] = []
-        fly_campaign(plan, store, client, rows.append)
+        fly_campaign(plan.cases, plan.spec.success, store, client, rows.append)
         wall = time.perf_counter() - ready
         store.close()
     run_s = sum(row['wall_time_s'] for row in rows)

@@ -18,6 +18,7 @@ from airship_controller.trajectory import make_trajectory
 from airship_model.config import ConfigError
 from airship_model.scenario import Scenario, load_scenario
 from airship_sil.bag import BagError, bag_metadata, read_run
+from airship_sil.chunks import MCAP_MAGIC
 from airship_sil.loop import RunLog
 from airship_sil.metrics import metrics_document
 from airship_sil.recover import recover
@@ -34,9 +35,6 @@ class Analysis:
     report: Path
     figures: dict[str, Path]
     notes: list[str]
-
-
-MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 def bag_scenario(bag: Path, directory: Path) -> tuple[Scenario, Path]:

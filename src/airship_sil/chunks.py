@@ -26,7 +26,8 @@ from numba import njit
 
 _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _CHUNK_INDEX = (
     0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08)
-_MAGIC = b'\x89MCAP0\r\n'
+#: What an MCAP file starts and ends with.
+MCAP_MAGIC = b'\x89MCAP0\r\n'
 _CHUNK_HEADER = struct.Struct('<BQQQQI')          # opcode, length, start, end, size, crc
 _FOOTER_RECORD = struct.Struct('<BQQQI')          # opcode, length, summary start, offsets, crc
 _RECORD_HEADER = struct.Struct('<BQ')
@@ -77,11 +78,11 @@ def _string(data: bytes, position: int) -> tuple[str, int]:
 def read_summary(data: bytes) -> Summary:
     """Parse the summary section of the MCAP file `data` (the footer says where it is; its CRC
     is checked when the writer set one); ChunkError if there is none or it is not sound."""
-    footer = len(data) - len(_MAGIC) - _FOOTER_RECORD.size
-    if footer < len(_MAGIC) or data[-len(_MAGIC):] != _MAGIC:
+    footer = len(data) - len(MCAP_MAGIC) - _FOOTER_RECORD.size
+    if footer < len(MCAP_MAGIC) or data[-len(MCAP_MAGIC):] != MCAP_MAGIC:
         raise ChunkError('no MCAP footer (the file was cut short)')
     opcode, _, start, offsets, crc = _FOOTER_RECORD.unpack_from(data, footer)
-    if opcode != _FOOTER or not len(_MAGIC) <= start <= footer:
+    if opcode != _FOOTER or not len(MCAP_MAGIC) <= start <= footer:
         raise ChunkError('no summary to find its chunks by' if opcode == _FOOTER and start == 0
                          else 'the footer does not point at a summary')
     if crc and zlib.crc32(data[start:footer + _FOOTER_RECORD.size - 4]) != crc:

@@ -42,7 +42,7 @@ from airship_sil.rundir import (
 from airship_sim.plant import Plant, PlantDivergedError
 
 if TYPE_CHECKING:                     # the campaign's modules load Dask: only when it runs
-    from airship_sil.campaign.spec import Campaign
+    from airship_sil.campaign.spec import Campaign, Case
     from airship_sil.campaign.store import ResultStore
 
 
@@ -238,11 +238,17 @@ def preflight(scenario: Scenario, source: str, runs: int, graph: bool) -> None:
     except ConfigError as exc:
         raise ConfigError(f'{source}: {exc}') from None
     per_step = runs * LOG_BYTES_PER_STEP + (BAG_BYTES_PER_STEP if graph else 0)
-    needed, available = scenario.steps * per_step, available_memory_bytes()
+    check_memory(scenario.steps * per_step, f'{source}: duration_s {scenario.duration_s:g}: '
+                 f'{scenario.steps} steps', 'give a shorter --duration')
+
+
+def check_memory(needed: float, what: str, remedy: str) -> None:
+    """ConfigError ("`what` need about ... GiB, and ... are free; `remedy`") if `needed` bytes
+    are more than 80 % of the free memory."""
+    available = available_memory_bytes()
     if available is not None and needed > 0.8 * available:
-        raise ConfigError(f'{source}: duration_s {scenario.duration_s:g}: {scenario.steps} steps '
-                          f'need about {needed / 2**30:.1f} GiB, and {available / 2**30:.1f} GiB '
-                          'are free; give a shorter --duration')
+        raise ConfigError(f'{what} need about {needed / 2**30:.1f} GiB, and '
+                          f'{available / 2**30:.1f} GiB are free; {remedy}')
 
 
 def available_memory_bytes() -> int | None:
@@ -422,17 +428,20 @@ def campaign(args: argparse.Namespace) -> int:
         (out / 'campaign.yaml').write_text(plan.source.read_text())
         write_run_json(out, sys.argv, campaign=plan.spec.name, runs=len(plan.cases),
                        earlier=earlier_invocations(out))
+        finished = store.finished()
+        pending = [case for case in plan.cases if case.key not in finished]
         where = f'the Dask scheduler at {args.scheduler}' if args.scheduler else \
             f'{workers} local workers'
         print(f'campaign {plan.spec.name}: {len(plan.cases)} runs '
-              f'({len(store.finished() & {case.key for case in plan.cases})} stored), on {where}; '
+              f'({len(plan.cases) - len(pending)} stored), on {where}; '
               f'rows in {store.directory}', file=sys.stderr)
         start = time.perf_counter()
+        flown_s: list[float] = []
         try:
-            flown_s = fly_with_progress(plan, store, client, args.quiet)
+            fly_with_progress(plan, pending, store, client, args.quiet, flown_s)
         except KeyboardInterrupt:
             mark_run(out, 'interrupted')
-            stored = len(store.finished() & {case.key for case in plan.cases})
+            stored = len(store.finished() & plan.keys)
             print(f'airship-sil: campaign interrupted: {stored} of {len(plan.cases)} runs stored '
                   f'in {store.directory}; `airship-sil campaign {args.file} --out {out} --resume` '
                   'flies the rest', file=sys.stderr)
@@ -446,11 +455,10 @@ def campaign(args: argparse.Namespace) -> int:
     flags = [flag for name, value in (('--controller-params', plan.spec.controller_params),
                                       ('--observer-params', plan.spec.observer_params)) if value
              for flag in (name, str((plan.source.parent / value).resolve()))]
-    report = write_campaign_report(plan, store.table({case.key for case in plan.cases}), out,
-                                   flags, engine)
+    report, document = write_campaign_report(plan, store.table(plan.keys), out, flags, engine)
     store.close()
     mark_run(out, 'complete')
-    for kind, counts in json.loads((out / 'campaign.json').read_text())['controllers'].items():
+    for kind, counts in document['controllers'].items():
         print(f'{kind.upper()}: {counts["held"]} of {counts["runs"]} runs hold '
               f'({counts["ok"]} flown to the end, {counts["diverged"]} diverged, '
               f'{counts["error"] + counts["lost"]} failed)')
@@ -461,11 +469,8 @@ def campaign(args: argparse.Namespace) -> int:
 def check_worker_memory(workers: int, steps: float) -> None:
     """ConfigError if `workers` local workers, each holding the log of a run of `steps` steps,
     need more memory than is free."""
-    needed = workers * (WORKER_BYTES + steps * LOG_BYTES_PER_STEP)
-    available = available_memory_bytes()
-    if available is not None and needed > 0.8 * available:
-        raise ConfigError(f'--workers {workers}: they need about {needed / 2**30:.1f} GiB, and '
-                          f'{available / 2**30:.1f} GiB are free; give fewer workers')
+    check_memory(workers * (WORKER_BYTES + steps * LOG_BYTES_PER_STEP),
+                 f'--workers {workers}: they', 'give fewer workers')
 
 
 def earlier_invocations(out: Path) -> list[dict]:
@@ -491,19 +496,18 @@ def campaign_directory(args: argparse.Namespace, name: str) -> Path:
                          default_run_directory(name, Path('campaigns')))
 
 
-def fly_with_progress(plan: Campaign, store: ResultStore, client: Any, quiet: bool) -> list[float]:
-    """Fly the campaign's missing runs with a progress bar and ETA (progress lines without a
-    terminal); the wall times of the runs flown, s."""
+def fly_with_progress(plan: Campaign, pending: list[Case], store: ResultStore, client: Any,
+                      quiet: bool, flown_s: list[float]) -> None:
+    """Fly the campaign's `pending` runs with a progress bar and ETA (progress lines without a
+    terminal), appending the wall time of each run flown (s) to `flown_s`."""
     from airship_sil.campaign.engine import fly_campaign
 
     console = Console(stderr=True)
-    total = len(plan.cases)
-    done = len(store.finished() & {case.key for case in plan.cases})
+    total, done = len(plan.cases), len(plan.cases) - len(pending)
     display = (TextColumn('{task.description}'), BarColumn(),
                TextColumn('{task.completed}/{task.total}'), TextColumn('{task.fields[status]}'),
                TimeRemainingColumn())
     lines = PlainProgress(total, done, enabled=not (quiet or console.is_terminal))
-    flown_s: list[float] = []
     with Progress(*display, console=console, disable=quiet or not console.is_terminal) as progress:
         task = progress.add_task('runs', total=total, completed=done, status='')
 
@@ -513,8 +517,7 @@ def fly_with_progress(plan: Campaign, store: ResultStore, client: Any, quiet: bo
                             f'{row["controller"].upper()} {row["status"]}')
             lines.advance()
 
-        fly_campaign(plan, store, client, on_row)
-    return flown_s
+        fly_campaign(pending, plan.spec.success, store, client, on_row)
 
 
 class PlainProgress:

@@ -26,7 +26,7 @@ import pyarrow as pa
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import ObserverDivergedError, load_observer_config
 from airship_model.config import ConfigError
-from airship_sil.campaign.spec import Campaign, Case, Rule, case_scenario
+from airship_sil.campaign.spec import Case, Rule, case_scenario
 from airship_sil.campaign.store import AXIS_PREFIX, METRIC_PREFIX, ResultStore, flatten
 from airship_sil.loop import run_closed_loop
 from airship_sil.metrics import run_metrics
@@ -123,17 +123,14 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator[Any]:
             cluster.close()
 
 
-def fly_campaign(campaign: Campaign, store: ResultStore, client: Any,
-                 on_row: Callable[[dict[str, Any]], None]) -> int:
-    """Fly the runs of `campaign` not yet finished in `store` (missing, or lost with their
-    worker) on `client`'s workers, storing each row as it comes back and handing it to
-    `on_row`; the number of runs flown."""
+def fly_campaign(cases: list[Case], rules: tuple[Rule, ...], store: ResultStore, client: Any,
+                 on_row: Callable[[dict[str, Any]], None]) -> None:
+    """Fly `cases` on `client`'s workers, storing each row (with its success by `rules`) as it
+    comes back and handing it to `on_row`."""
     from distributed import as_completed
 
-    stored = store.finished()
-    pending = [case for case in campaign.cases if case.key not in stored]
     futures = {client.submit(fly_case, case, key=f'airship-run-{case.key}', pure=False): case
-               for case in pending}
+               for case in cases}
     try:
         for future in as_completed(futures):
             case = futures.pop(future)
@@ -141,12 +138,11 @@ def fly_campaign(campaign: Campaign, store: ResultStore, client: Any,
                 row = future.result()
             except Exception as exc:                   # the worker died, or the task was lost
                 row = case_row(case) | {'status': 'lost', 'error': _one_line(exc)}
-            row['success'] = succeeded(row, campaign.spec.success)
+            row['success'] = succeeded(row, rules)
             store.write(row)
             on_row(row)
     finally:
         client.cancel(list(futures))
-    return len(pending)
 
 
 __all__ = ['check_rules', 'dask_client', 'fly_campaign', 'fly_case', 'succeeded']

@@ -279,8 +279,10 @@ def campaign_summary(campaign: Campaign, table: pa.Table, held: np.ndarray) -> d
 
 
 def write_campaign_report(campaign: Campaign, table: pa.Table, out: Path,
-                          command_flags: list[str], engine: dict[str, Any]) -> Path:
-    """report.html, its PNGs and campaign.json of the stored rows `table` in `out`."""
+                          command_flags: list[str], engine: dict[str, Any]
+                          ) -> tuple[Path, dict[str, Any]]:
+    """report.html, its PNGs and campaign.json of the stored rows `table` in `out`; the
+    report's path and the document of campaign.json."""
     rows = table.to_pylist()
     held = np.array([succeeded(row, campaign.spec.success) for row in rows], dtype=bool)
     figures = [path for quantity in quantities(campaign, table, held)
@@ -297,7 +299,7 @@ def write_campaign_report(campaign: Campaign, table: pa.Table, out: Path,
         json.dumps(strict_json(document), indent=2, allow_nan=False) + '\n')
     path = out / 'report.html'
     path.write_text(_html(campaign, document, figures + ([envelope] if envelope else [])))
-    return path
+    return path, document
 
 
 def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> str:

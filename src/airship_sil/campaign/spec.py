@@ -210,6 +210,11 @@ class Campaign:
     def axes(self) -> list[str]:
         return self.spec.axes
 
+    @property
+    def keys(self) -> set[str]:
+        """The keys of its runs."""
+        return {case.key for case in self.cases}
+
 
 def _item(container: Any, part: str, path: str) -> tuple[Any, Any]:
     """The key or index of `part` in `container` (a list item by index or, for items with a
