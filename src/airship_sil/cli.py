@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
+import shutil
 import signal
 import sys
 import time
@@ -409,7 +411,8 @@ def replay_bag(args: argparse.Namespace) -> int:
 def campaign(args: argparse.Namespace) -> int:
     """Fly a campaign's runs on Dask into a Parquet dataset; write its report. Killed or
     interrupted, every finished run is kept and `--resume` flies only the others. Nothing is
-    written before the campaign file, its cases and the Dask workers are known to be good."""
+    written before the campaign file and its cases are known to be good, and nothing is left
+    if no Dask scheduler answers."""
     from airship_sil.campaign.engine import check_rules, dask_client
     from airship_sil.campaign.report import write_campaign_report
     from airship_sil.campaign.spec import load_campaign
@@ -423,8 +426,16 @@ def campaign(args: argparse.Namespace) -> int:
     if args.scheduler is None:
         check_worker_memory(workers, max(case.scenario['duration_s'] / case.scenario['step_s']
                                          for case in plan.cases))
-    with dask_client(workers, args.scheduler) as client:
-        store = ResultStore(out / 'rows', columns)
+    created = not out.exists()
+    store = ResultStore(out / 'rows', columns)   # refuses a directory another campaign writes into
+    with contextlib.ExitStack() as stack:
+        try:
+            client = stack.enter_context(dask_client(workers, args.scheduler))
+        except ConfigError:                      # no scheduler answers: leave nothing behind
+            store.close()
+            if created:
+                shutil.rmtree(out)
+            raise
         (out / 'campaign.yaml').write_text(plan.source.read_text())
         write_run_json(out, sys.argv, campaign=plan.spec.name, runs=len(plan.cases),
                        earlier=earlier_invocations(out))

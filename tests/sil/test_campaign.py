@@ -187,6 +187,7 @@ def test_an_unreachable_scheduler_is_one_line(campaign_file: Path, tmp_path: Pat
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert 'no Dask scheduler answers there' in lines[-1] and 'Traceback' not in result.stderr
+    assert not (tmp_path / 'c').exists()
 
 
 def test_more_local_workers_than_memory_holds_are_refused(campaign_file: Path, tmp_path: Path,

@@ -112,7 +112,9 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator[Any]:
         try:
             cluster = distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, host='127.0.0.1',
-                dashboard_address=None, silence_logs=logging.ERROR, local_directory=scratch)
+                # The scheduler's HTTP server (health, metrics) on a free loopback port: a second
+            # campaign on the machine would warn that 8787 is taken.
+            dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR, local_directory=scratch)
         finally:
             signal.signal(signal.SIGINT, handler)
         client = distributed.Client(cluster)
