@@ -31,16 +31,19 @@ if [ "$(cat .venv/.numba-sources 2>/dev/null)" != "$sources" ]; then
     find src -name '*.nbi' -delete -o -name '*.nbc' -delete
     echo "$sources" > .venv/.numba-sources
 fi
-# Compile the jitted model, observer, controller, the codecs' frame kernels and the bag reader
-# once now (about 40 s after a change), so that the graph's nodes, which all start at once,
-# load them from the cache instead of compiling them together in their first step.
+# Compile the jitted model, observer, controller, feasibility check, the codecs' frame kernels
+# and the bag reader once now (about 40 s after a change), so that the graph's nodes, which all
+# start at once, load them from the cache instead of compiling them together in their first step.
 if ! ls src/airship_sil/__pycache__/chunks*.nbi >/dev/null 2>&1; then
     echo "compiling the model, codecs and bag reader (numba, once)"
     .venv/bin/python -c "import tempfile, pathlib
 from airship_sil.loop import run_scenario
 from airship_sil.bag import read_run, write_run_bag
+from airship_sil.metrics import run_metrics
 from airship_model.scenario import load_scenario
-log = run_scenario(load_scenario('paper', duration_s=0.01), 'usmc')
+scenario = load_scenario('paper', duration_s=0.01)
+log = run_scenario(scenario, 'usmc')
+run_metrics(log, scenario, scenario.load_vehicle())
 bag = pathlib.Path(tempfile.mkdtemp(prefix='airship-sil-warm-')) / 'bag'
 read_run(write_run_bag(log, bag, {}), {})"
 fi

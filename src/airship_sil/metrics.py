@@ -8,21 +8,74 @@ needs that long to follow a step); its peak is the true signal's largest magnitu
 Windows are clipped to the time flown. Figures skip the steps a bag lacks (NaN); a figure with
 no sample to compute it from is NaN here and null in metrics.json, whose `not_computed` lists
 them (and a window's `note` says why).
+
+Feasibility (`airship_controller.feasibility`) is of the logged reference against the scenario's
+true disturbances, every FEASIBILITY_PERIOD_S: per window the fraction of those instants with a
+negative margin and the worst margin. A real flight has no truth to judge it on: null there.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from airship_controller.feasibility import reference_margins
 from airship_model.scenario import Scenario
 from airship_model.vehicle import ACTUATOR_NAMES, Vehicle
 from airship_sil.loop import RunLog
+from airship_sim.environment import Environment
 
 INITIAL_WINDOW_S = (0.0, 30.0)
 SETTLING_S = 2.0
+FEASIBILITY_PERIOD_S = 0.1
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """The reference's feasibility margin (>= 0 feasible) and the crab that needs the least
+    (rad, > 0 nose right of the path), at the times t (s); NaN where the log lacks the step."""
+
+    t: np.ndarray
+    margin: np.ndarray
+    crab: np.ndarray
+
+    def infeasible_spans(self) -> list[tuple[float, float]]:
+        """The time spans (s) whose instants have a negative margin."""
+        infeasible = np.concatenate([[False], self.margin < 0.0, [False]])
+        edges = np.flatnonzero(np.diff(infeasible.astype(np.int8)))
+        half = 0.5 * FEASIBILITY_PERIOD_S
+        return [(float(self.t[start] - half), float(self.t[end - 1] + half))
+                for start, end in zip(edges[::2], edges[1::2])]
+
+
+def feasibility(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> Feasibility:
+    """The feasibility of the run's reference (module docstring); computed once per log."""
+    cached = log.extra.get('feasibility')
+    if isinstance(cached, Feasibility):
+        return cached
+    t = log['t'][:, 0]
+    every = max(1, round(FEASIBILITY_PERIOD_S / scenario.step_s))
+    picked = np.arange(0, len(t), every)
+    margin = crab = np.full(len(picked), np.nan)
+    if log.tracked_from == 'truth' and len(t) > 1:
+        eta, eta_dot = log['reference_eta'], log['reference_eta_dot']
+        eta_ddot = np.gradient(eta_dot, t, axis=0)
+        environment = Environment(scenario, vehicle)
+        sampled = range(int(picked[-1]) + 1) if environment.turbulent else picked
+        samples = []
+        for k in sampled:
+            sample = environment.sample(k * scenario.step_s)
+            if k % every == 0:
+                samples.append(sample.params)
+        margin, crab = reference_margins(t[picked], eta_dot[picked, :3], eta_ddot[picked, :3],
+                                         eta[picked, 5], eta_dot[picked, 5], eta_ddot[picked, 5],
+                                         samples)
+    result = Feasibility(t[picked], margin, crab)
+    log.extra['feasibility'] = result
+    return result
 
 
 def _finite(values: np.ndarray) -> np.ndarray:
@@ -63,8 +116,9 @@ def tracking_errors(log: RunLog) -> dict[str, np.ndarray]:
     }
 
 
-def window_metrics(log: RunLog, name: str, start_s: float, end_s: float) -> dict[str, Any]:
-    """The WIN record of one time window [start_s, end_s)."""
+def window_metrics(log: RunLog, name: str, start_s: float, end_s: float,
+                   reference: Feasibility) -> dict[str, Any]:
+    """The WIN record of one time window [start_s, end_s), with the reference's feasibility."""
     t = log['t'][:, 0]
     errors = tracking_errors(log)
     inside = (t >= start_s) & (t < end_s)
@@ -90,7 +144,17 @@ def window_metrics(log: RunLog, name: str, start_s: float, end_s: float) -> dict
                               'max': float(np.degrees(_max(errors['heading'][inside])))},
         'lumped_uncertainty_rmse': [_rms(estimation_error[:, i]) for i in range(6)],
         'lumped_uncertainty_peak': [_max(truth[inside, i]) for i in range(6)],
+        'feasibility': _feasibility_record(reference, start_s, end_s),
     }
+
+
+def _feasibility_record(reference: Feasibility, start_s: float, end_s: float) -> dict[str, float]:
+    """The share of instants in [start_s, end_s) whose reference is infeasible, and the worst
+    margin; NaN if none was judged."""
+    inside = (reference.t >= start_s) & (reference.t < end_s)
+    margin = _finite(reference.margin[inside])
+    return {'infeasible_fraction': float(np.mean(margin < 0.0)) if margin.size else math.nan,
+            'worst_margin': float(np.min(margin)) if margin.size else math.nan}
 
 
 def chattering(log: RunLog, vehicle: Vehicle) -> tuple[float, dict[str, float]]:
@@ -109,9 +173,11 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
     """The RUN record: steps, timing, the whole run, the windows, effort, chattering."""
     t = log['t'][:, 0]
     duration = float(t[-1] + scenario.step_s) if len(t) else 0.0
+    reference = feasibility(log, scenario, vehicle)
     windows = [window_metrics(log, 'initial', INITIAL_WINDOW_S[0],
-                              min(INITIAL_WINDOW_S[1], duration))]
-    windows += [window_metrics(log, event.name, event.start_s, min(event.end_s, duration))
+                              min(INITIAL_WINDOW_S[1], duration), reference)]
+    windows += [window_metrics(log, event.name, event.start_s, min(event.end_s, duration),
+                               reference)
                 for event in scenario.disturbances if event.start_s < duration]
     errors = tracking_errors(log)
     steps = len(t)
@@ -131,7 +197,7 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
         'steps': steps,
         'wall_time_s': log.wall_time_s,
         'real_time_factor': duration / log.wall_time_s if log.wall_time_s > 0 else math.nan,
-        'whole_run': window_metrics(log, 'whole_run', 0.0, duration),
+        'whole_run': window_metrics(log, 'whole_run', 0.0, duration, reference),
         'windows': windows,
         'observation_points': observation,
         'chattering': total_chattering,

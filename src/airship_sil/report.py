@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from airship_model.scenario import Scenario  # noqa: E402
 from airship_model.vehicle import ACTUATOR_NAMES, Vehicle  # noqa: E402
 from airship_sil.loop import RunLog  # noqa: E402
-from airship_sil.metrics import tracking_errors  # noqa: E402
+from airship_sil.metrics import feasibility, tracking_errors  # noqa: E402
 
 COLOURS = {'smc': 'tab:red', 'usmc': 'tab:blue'}
 AXES_D = ('X (N)', 'Y (N)', 'Z (N)', 'K (N m)', 'M (N m)', 'N (N m)')
@@ -96,10 +96,15 @@ def _six(runs: dict[str, RunLog], scenario: Scenario, signal: str, labels: tuple
     return figure
 
 
-def figure_errors(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
+def figure_errors(runs: dict[str, RunLog], scenario: Scenario,
+                  infeasible: list[tuple[float, float]]) -> plt.Figure:
+    """Horizontal and heading errors; `infeasible`: the spans (s) whose reference the actuators
+    cannot fly, shaded red."""
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
     for axis in (top, bottom):
         _shade(axis, scenario)
+        for start, end in infeasible:
+            axis.axvspan(start, end, color='tab:red', alpha=0.25, lw=0, zorder=0)
     for kind, log in runs.items():
         errors = tracking_errors(log)
         top.plot(log['t'][:, 0], errors['horizontal'], color=_colour(kind), lw=0.8, label=kind.upper())
@@ -110,7 +115,8 @@ def figure_errors(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
     top.legend(loc='best')
     estimated = next(iter(runs.values())).tracked_from == 'estimate'
     figure.suptitle('Tracking errors of the estimate against the reference (no truth)' if estimated
-                    else 'Tracking errors (grey: disturbance windows)')
+                    else 'Tracking errors (grey: disturbance windows; red: the reference is '
+                         'infeasible)')
     figure.tight_layout()
     return figure
 
@@ -120,6 +126,7 @@ def write_figures(runs: dict[str, RunLog], scenario: Scenario, vehicle: Vehicle,
     """Render every figure to out/<name>.png; name -> path."""
     estimates = {kind: log for kind, log in runs.items() if kind == 'usmc'} or runs
     truth = all(log.tracked_from == 'truth' for log in runs.values())
+    first = next(iter(runs.values()))                  # the reference is the same in every run
     figures = {
         'track': figure_track(runs, scenario),
         'actuators': _six(runs, scenario, 'command', ACTUATOR_NAMES,
@@ -132,7 +139,8 @@ def write_figures(runs: dict[str, RunLog], scenario: Scenario, vehicle: Vehicle,
             truth='true_lumped_uncertainty' if truth else None),
         'sliding_surfaces': _six(runs, scenario, 'sliding_surface', AXES_DOF,
                                  'Sliding surfaces s (m/s, rad/s)'),
-        'errors': figure_errors(runs, scenario),
+        'errors': figure_errors(runs, scenario,
+                                feasibility(first, scenario, vehicle).infeasible_spans()),
     }
     out.mkdir(parents=True, exist_ok=True)
     paths = {}

@@ -116,6 +116,12 @@ class Environment:
         self._params = model.plant_params(vehicle)
         self._quiet = EnvironmentSample(self._params.copy(), self._baseline_noise)
 
+    @property
+    def turbulent(self) -> bool:
+        """Whether a wind event has turbulence, whose filters `sample` steps: then it must be
+        called at every step; else at any times in increasing order."""
+        return bool(self._turbulence)
+
     def sample(self, t: float) -> EnvironmentSample:
         """The true plant at sim time t (s); call once per step with t increasing. The returned
         sample is shared between quiet steps: read it, do not modify it."""
