@@ -11,6 +11,13 @@ rest re-solved). Rudder and tail rotor act at nearly the same point, so a pure s
 be made: give Y a low weight and steer the lateral position through the heading. At low airspeed
 the surface columns vanish and the regularisation keeps the surfaces still: T, mu and Tt remain.
 Then T = hypot(Fx, Fz), mu = atan2(-Fz, Fx), deL/deR = de +- da.
+
+Axes have priorities (`allocate_prioritized`): the primary ones are allocated first as if the
+others were not asked for; the secondary ones (roll and pitch by default, which the pendulum CG
+steadies on its own) then get what the inputs have left, the primary ones held at what the first
+pass reached. So a roll demand no longer takes the tail rotor that the yaw needs: the tail rotor
+makes a roll moment too (-zt Tt), and in a sustained crosswind it used to sit at its limit
+serving the roll.
 """
 
 from __future__ import annotations
@@ -102,3 +109,23 @@ def produced_wrench(u: np.ndarray, airspeed: float, params: np.void) -> np.ndarr
     v[4] = u[4]
     v[5] = u[5]
     return control_effectiveness(airspeed, params) @ v
+
+
+#: How much more the second pass of `allocate_prioritized` weighs the primary axes.
+PRIMARY_HOLD = 100.0
+
+
+@njit(cache=True)
+def allocate_prioritized(tau: np.ndarray, effectiveness: np.ndarray, tau_weights: np.ndarray,
+                         secondary: np.ndarray, input_weights: np.ndarray, v_min: np.ndarray,
+                         v_max: np.ndarray) -> np.ndarray:
+    """`allocate_virtual` in two passes (module docstring): the axes not `secondary` (bool per
+    axis of tau) first, then all, those held at what the first pass reached."""
+    primary_weights = np.where(secondary, 0.0, tau_weights)
+    v = allocate_virtual(tau, effectiveness, primary_weights, input_weights, v_min, v_max)
+    if not np.any(secondary):
+        return v
+    reached = effectiveness @ v
+    target = np.where(secondary, tau, reached)
+    weights = np.where(secondary, tau_weights, PRIMARY_HOLD * tau_weights)
+    return allocate_virtual(target, effectiveness, weights, input_weights, v_min, v_max)

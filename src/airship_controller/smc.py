@@ -30,7 +30,7 @@ from pydantic.dataclasses import dataclass as file_dataclass
 
 from airship_controller.allocation import (
     actuators_from_virtual,
-    allocate_virtual,
+    allocate_prioritized,
     control_effectiveness,
 )
 from airship_controller.trajectory import Reference
@@ -41,6 +41,7 @@ from airship_model.vehicle import Vehicle
 PositiveVector = tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
                        Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
                        Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]]
+Priority = Literal[1, 2]  # an axis of the allocation: 1 allocated first, 2 gets what is left
 SWITCHING_FUNCTIONS = ('sign', 'sat', 'tanh')
 
 
@@ -56,6 +57,7 @@ class ControllerConfig:
     boundary_layer: PositiveVector  # Phi, m/s and rad/s
     cross_track_lookahead_m: Annotated[Real, Field(gt=0)]
     tau_weights: PositiveVector  # X, Y, Z (1/N), L, M, N (1/N m)
+    axis_priority: tuple[Priority, Priority, Priority, Priority, Priority, Priority]  # 1 or 2
     input_weights: PositiveVector  # on v / half range
     aileron_share: Annotated[Real, Field(gt=0, lt=1)]  # of the elevator travel
     max_crab_deg: Annotated[Real, Field(ge=0, le=60)]  # sideslip feedforward limit
@@ -135,8 +137,8 @@ def heading_reference(reference_eta: np.ndarray, reference_eta_dot: np.ndarray, 
 def control_step(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
                  reference_eta_dot: np.ndarray, reference_eta_ddot: np.ndarray,
                  estimate: np.ndarray, gains: np.ndarray, switching: int, lookahead_m: float,
-                 max_crab_rad: float, tau_weights: np.ndarray, input_weights: np.ndarray,
-                 v_min: np.ndarray, v_max: np.ndarray, params: np.void
+                 max_crab_rad: float, tau_weights: np.ndarray, secondary_axes: np.ndarray,
+                 input_weights: np.ndarray, v_min: np.ndarray, v_max: np.ndarray, params: np.void
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One control step: heading reference (cross-track and crab), sliding mode law, allocation.
     `gains` rows are Lambda, K, Phi; `estimate` is zero for the SMC.
@@ -152,8 +154,8 @@ def control_step(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
     tau, surface, error = sliding_mode_law(eta, nu, eta_d, eta_dot_d, reference_eta_ddot,
                                            gains[0], gains[1], gains[2], switching, estimate,
                                            params)
-    virtual = allocate_virtual(tau, control_effectiveness(airspeed, params), tau_weights,
-                               input_weights, v_min, v_max)
+    virtual = allocate_prioritized(tau, control_effectiveness(airspeed, params), tau_weights,
+                                   secondary_axes, input_weights, v_min, v_max)
     command = actuators_from_virtual(virtual, params.u_max[0])
     command = np.minimum(np.maximum(command, params.u_min), params.u_max)
     return command, tau, surface, error, eta_d
@@ -169,6 +171,7 @@ class SlidingModeController:
         self._switching = SWITCHING_FUNCTIONS.index(config.switching)
         self._gains = np.array([config.surface_slope, config.switching_gain, config.boundary_layer])
         self._tau_weights = np.array(config.tau_weights)
+        self._secondary_axes = np.array(config.axis_priority) == 2
         self._input_weights = np.array(config.input_weights)
         u_min, u_max = vehicle.u_min, vehicle.u_max
         surface = min(-u_min[2], u_max[2], -u_min[3], u_max[3])
@@ -203,7 +206,7 @@ class SlidingModeController:
             eta, nu, reference.eta, reference.eta_dot, reference.eta_ddot,
             self.filtered_estimate(t, lumped_uncertainty), self._gains, self._switching,
             self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
-            self._input_weights, self._v_min, self._v_max, self.params)
+            self._secondary_axes, self._input_weights, self._v_min, self._v_max, self.params)
         saturated = (command <= self._u_min + 1e-9) | (command >= self._u_max - 1e-9)
         saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation
         return ControlOutput(command, tau, surface, error, eta_d, saturated)

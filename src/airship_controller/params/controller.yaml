@@ -10,6 +10,7 @@ controller:
     boundary_layer: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0] # Phi, m/s and rad/s
     cross_track_lookahead_m: 15.0
     tau_weights: [1.0, 0.01, 1.0, 1.0, 1.0, 1.0]   # low on Y: no pure side force can be made
+    axis_priority: [1, 1, 1, 2, 2, 1]              # roll and pitch get what X, Y, Z, N leave
     input_weights: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]  # regularisation on v / half range
     aileron_share: 0.3333333333333333              # differential share of the elevator travel
     max_crab_deg: 30.0                             # limit of the USMC's sideslip feedforward
