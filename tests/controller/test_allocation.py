@@ -1,4 +1,5 @@
-"""Control allocation: reachable wrenches are produced, unreachable ones saturate in bounds."""
+"""Control allocation: reachable wrenches are produced, unreachable ones saturate in bounds; a
+saturated rudder hands the yaw to the tail rotor; roll and pitch get what the yaw leaves."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import numpy as np
 
 from airship_controller.allocation import (
     actuators_from_virtual,
+    allocate_prioritized,
     allocate_virtual,
     control_effectiveness,
     produced_wrench,
@@ -58,3 +60,38 @@ def test_near_hover_the_surfaces_stay_still(vehicle: Vehicle) -> None:
                               controller._v_min, controller._v_max)
     np.testing.assert_allclose(solved[2:5], 0.0, atol=1e-12)      # no authority: no deflection
     assert solved[0] > 0.5 and solved[5] != 0.0                   # thrust and tail rotor act
+
+
+def produced_by(controller: SlidingModeController, tau: np.ndarray, airspeed: float,
+                secondary: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u, wrench): the command and the wrench (body FRD) that the prioritized allocation of tau
+    makes at this airspeed."""
+    solved = allocate_prioritized(tau, control_effectiveness(airspeed, controller.params),
+                                  np.array(controller.config.tau_weights), secondary,
+                                  np.array(controller.config.input_weights),
+                                  controller._v_min, controller._v_max)
+    command = actuators_from_virtual(solved, controller.params['u_max'][0])
+    return command, produced_wrench(command, airspeed, controller.params)
+
+
+def test_a_yaw_moment_past_the_rudder_is_made_with_the_tail_rotor(vehicle: Vehicle) -> None:
+    controller = allocator(vehicle)
+    qbar = 0.5 * vehicle.rho * 5.0**2
+    rudder_only = abs(qbar * vehicle.CN4 * vehicle.u_max[4])       # 25.8 N m at 5 m/s
+    tau = np.array([3.8, 0.0, 0.0, 0.0, 0.0, rudder_only + 4.0])
+    command, produced = produced_by(controller, tau, 5.0, controller._secondary_axes)
+    assert command[4] == vehicle.u_min[4]                          # rudder hard over
+    assert command[5] < -1.5                                       # the tail rotor makes the rest
+    assert abs(produced[5] - tau[5]) < 1e-2                       # (the regularisation: 3 mN m)
+
+
+def test_roll_gets_only_what_the_yaw_leaves(vehicle: Vehicle) -> None:
+    # At 3 m/s a 12 N m yaw moment needs the rudder and most of the tail rotor, while a -5 N m
+    # roll moment would have the tail rotor push the other way.
+    controller = allocator(vehicle)
+    tau = np.array([2.0, 0.0, 0.0, -5.0, 0.0, 12.0])
+    _, prioritized = produced_by(controller, tau, 3.0, controller._secondary_axes)
+    _, flat = produced_by(controller, tau, 3.0, np.zeros(6, dtype=np.bool_))
+    assert abs(prioritized[5] - 12.0) < 1e-2                       # the yaw is made
+    assert flat[5] < 6.0                                           # without priorities it is not
+    assert -5.0 < prioritized[3] < 0.0                             # roll: what is left, same sign
