@@ -14,12 +14,12 @@ the vectored main thrust hypot(Fx, Fz) <= T_max (Fx >= 0), Z also the symmetric 
 *utilization* is the largest demand over its limit (the rudder, the tail rotor, the thrust and
 the elevator, each against the limit on its side), minimised over the split of Z; the heading
 is free, so the crab that needs the least is taken, within MAX_SIDESLIP of the airflow (the
-aerodynamic model is one of moderate angles). Along a reference (`reference_margins`) the crab
-changes, by tens of degrees in a corner of a crosswind: a second pass adds its rate and
-acceleration to the heading's and takes the best crab near the first pass's. Y and N nearly coincide (rudder and tail rotor act
+aerodynamic model is one of moderate angles). Y and N nearly coincide (rudder and tail rotor act
 close together), so the utilization has a narrow valley in the crab, that of the steady turn's
-sideslip: a grid finds it, a golden-section search refines it. margin = 1 - utilization: >= 0
-feasible.
+sideslip: a grid finds it, a golden-section search refines it. Along a reference
+(`reference_margins`) the crab changes, by tens of degrees in a corner of a crosswind: a second
+pass adds its rate and acceleration to the heading's and takes the best crab near the first
+pass's. margin = 1 - utilization: >= 0 feasible.
 A backward force, which the thrust (T >= 0, tilt within +-90 deg) cannot give, counts as 1 plus
 its share of the full thrust: infeasible, by how much. A side force and a yaw moment out of the
 tail rotor's ratio at zero airspeed cannot be made at all: utilization inf, margin MARGIN_FLOOR.
@@ -65,7 +65,8 @@ def required_wrench(velocity_ned: np.ndarray, acceleration_ned: np.ndarray, head
     nu = np.zeros(6)
     nu_dot = np.zeros(6)
     for i in range(3):
-        nu[i] = rot[0, i] * velocity_ned[0] + rot[1, i] * velocity_ned[1] + rot[2, i] * velocity_ned[2]
+        nu[i] = (rot[0, i] * velocity_ned[0] + rot[1, i] * velocity_ned[1]
+                 + rot[2, i] * velocity_ned[2])
         nu_dot[i] = (rot[0, i] * acceleration_ned[0] + rot[1, i] * acceleration_ned[1]
                      + rot[2, i] * acceleration_ned[2])
     nu[5] = yaw_rate
@@ -173,11 +174,11 @@ _SMOOTHING = 9
 
 def reference_margins(t: np.ndarray, velocity_ned: np.ndarray, acceleration_ned: np.ndarray,
                       path_heading: np.ndarray, path_yaw_rate: np.ndarray,
-                      path_yaw_acceleration: np.ndarray, params: list[np.void]
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """(margin, crab) at the times t (s, evenly spaced) of a reference (rows of NED m/s, m/s^2;
-    rad, rad/s, rad/s^2) under the plant `params` of each time (module docstring). A row with a
-    NaN gives NaN."""
+                      path_yaw_acceleration: np.ndarray, params: list[np.void],
+                      crab_angles: np.ndarray = CRAB_ANGLES) -> tuple[np.ndarray, np.ndarray]:
+    """(margin, crab) at the times t (s, increasing) of a reference (rows of NED m/s, m/s^2;
+    rad, rad/s, rad/s^2) under the plant `params` of each time (module docstring), the first pass
+    over `crab_angles`. A row with a NaN gives NaN."""
     count = len(t)
     margin, crab = np.full(count, np.nan), np.full(count, np.nan)
     known = np.all(np.isfinite(np.column_stack([velocity_ned, acceleration_ned, path_heading,
@@ -186,7 +187,7 @@ def reference_margins(t: np.ndarray, velocity_ned: np.ndarray, acceleration_ned:
     for i in rows:
         margin[i], crab[i] = reference_margin(velocity_ned[i], acceleration_ned[i], path_heading[i],
                                               path_yaw_rate[i], path_yaw_acceleration[i],
-                                              params[i], CRAB_ANGLES)
+                                              params[i], crab_angles)
     if count < _SMOOTHING:
         return margin, crab
     kernel = np.ones(_SMOOTHING) / _SMOOTHING

@@ -107,8 +107,14 @@ class Path2D:
                 for i, s in enumerate(self.segments) if s.turn]
 
     def reference(self, t: float) -> Reference:
-        """Pose, velocity and acceleration of the reference at time t (s)."""
-        s = self.speed_m_s * t
+        """Pose, velocity and acceleration of the reference at time t (s), at the path's speed."""
+        return self.at(self.speed_m_s * t, self.speed_m_s, 0.0, t)
+
+    def at(self, distance_m: float, speed_m_s: float, speed_rate_m_s2: float, t: float
+           ) -> Reference:
+        """The reference `distance_m` along the path (laps counted) flown at this speed (m/s) and
+        tangential acceleration (m/s^2), stamped t (s); at rest past the end of an open path."""
+        s = distance_m
         if self.closed:
             s %= self.length_m
         else:
@@ -123,7 +129,8 @@ class Path2D:
         east = self._positions[index][1] + forward * s0 + right * c0
         psi = psi0 + float(segment.heading(sigma))
         kappa, dkappa = segment.curvature(sigma)
-        speed = self.speed_m_s if self.speed_m_s * t < self.length_m or self.closed else 0.0
+        moving = distance_m < self.length_m or self.closed
+        speed, rate = (speed_m_s, speed_rate_m_s2) if moving else (0.0, 0.0)
         c, s_ = math.cos(psi), math.sin(psi)
         height, climb, climb_rate = self.altitude(s)
         v2 = speed * speed
@@ -131,7 +138,8 @@ class Path2D:
             t,
             np.array([north, east, -height, 0.0, 0.0, psi]),
             np.array([speed * c, speed * s_, -climb * speed, 0.0, 0.0, speed * kappa]),
-            np.array([-v2 * kappa * s_, v2 * kappa * c, -climb_rate * v2, 0.0, 0.0, v2 * dkappa]))
+            np.array([rate * c - v2 * kappa * s_, rate * s_ + v2 * kappa * c,
+                      -climb_rate * v2 - climb * rate, 0.0, 0.0, v2 * dkappa + rate * kappa]))
 
 
 class AltitudeProfile:

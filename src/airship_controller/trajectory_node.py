@@ -2,35 +2,52 @@
 
 Step at the stamp of each /clock tick (in telemetry: of each state estimate, so only accepted
 odometry gets a reference), answering with the reference at the time since the first stamp.
-Parameters: `scenario` (packaged name or path; its trajectory section is used) and the graph
-parameters of the runtime.
+With the scenario's `reference_retiming` on, the node also reads the observer's estimates (of the
+step before; in telemetry, of the same) and re-times the path (`retiming`).
+Parameters: `scenario` (packaged name or path; its trajectory and reference_retiming sections
+are used) and the graph parameters of the runtime.
 """
 
 from __future__ import annotations
 
 from typing import Any, NoReturn
 
+from airship_controller.retiming import ReferenceRetimer
 from airship_controller.trajectory import make_trajectory
-from airship_model.scenario import Trajectory, load_scenario
+from airship_model import model
+from airship_model.scenario import Scenario, load_scenario
 from airship_msgs import contract
 from airship_runtime.step import Arrays
 
 
 class TrajectoryStep:
-    """The trajectory core as a step."""
+    """The trajectory core as a step; with `reference_retiming` on, the re-timed path, planned
+    with the state estimate and lumped uncertainty of the step before."""
 
-    def __init__(self, trajectory: Trajectory) -> None:
-        self.trajectory = make_trajectory(trajectory)
+    def __init__(self, scenario: Scenario) -> None:
+        self.trajectory = make_trajectory(scenario.trajectory)
+        retiming = scenario.reference_retiming
+        self.retimer = (ReferenceRetimer(self.trajectory.path, retiming,
+                                         model.plant_params(scenario.load_vehicle()))
+                        if retiming.enabled else None)
         self._start: int | None = None
 
     @classmethod
     def from_parameters(cls, settings: dict[str, Any]) -> TrajectoryStep:
-        return cls(load_scenario(settings.pop('scenario', 'paper')).trajectory)
+        return cls(load_scenario(settings.pop('scenario', 'paper')))
 
     def step(self, stamp: int, inputs: dict[str, Arrays]) -> dict[str, Arrays]:
         if self._start is None:
             self._start = stamp
-        reference = self.trajectory.reference((stamp - self._start) / 1e9)
+        t = (stamp - self._start) / 1e9
+        if self.retimer is None:
+            reference = self.trajectory.reference(t)
+        else:
+            state = inputs.get(contract.ESTIMATE_ODOM.name)
+            lumped = inputs.get(contract.ESTIMATE_LUMPED_UNCERTAINTY.name)
+            reference = self.retimer.reference(
+                t, None if state is None else state['eta'], None if state is None else state['nu'],
+                None if lumped is None else lumped['lumped_uncertainty'])
         return {contract.REFERENCE.name: {'eta': reference.eta, 'eta_dot': reference.eta_dot,
                                           'eta_ddot': reference.eta_ddot}}
 

@@ -120,6 +120,22 @@ Trajectory = Annotated[RoundedSquare | Circle | FigureEight | Waypoints, Field(d
 
 
 @dataclass(frozen=True, config=FILE_CONFIG)
+class ReferenceRetiming:
+    """Our extension (off by default, the paper's reference is not re-timed): the trajectory
+    generator flies the path at the speed, between `min_speed_factor` and `max_speed_factor` of
+    the trajectory's, whose feasibility margin with the wind that the observer estimates stays at
+    least `margin` over the next `lookahead_m` of path; the speed changes by at most
+    `max_acceleration_m_s2`."""
+
+    enabled: bool = False
+    margin: Annotated[Real, Field(ge=0, le=0.9)] = 0.3
+    min_speed_factor: Annotated[Real, Field(gt=0, le=1)] = 0.6
+    max_speed_factor: Annotated[Real, Field(ge=1, le=2)] = 1.4
+    max_acceleration_m_s2: Annotated[Real, Field(gt=0, le=1)] = 0.1
+    lookahead_m: Annotated[Real, Field(gt=0, le=500)] = 60.0
+
+
+@dataclass(frozen=True, config=FILE_CONFIG)
 class _Window:
     """A disturbance window [start_s, end_s] whose strength rises and falls with a raised cosine
     over `ramp_s` at each end (inside the window)."""
@@ -241,6 +257,7 @@ class Scenario:
     step_s: Annotated[Real, Field(gt=0, le=0.02)] = 0.002
     navigation_noise: NavigationNoise = NavigationNoise()
     disturbances: tuple[Disturbance, ...] = ()
+    reference_retiming: ReferenceRetiming = ReferenceRetiming()
 
     def __post_init__(self) -> None:
         names = [event.name for event in self.disturbances]

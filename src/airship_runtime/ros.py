@@ -62,6 +62,10 @@ def node_parameters(node: Node) -> dict[str, Any]:
     return values
 
 
+#: The graph parameters that every node gets (`graph_topology` reads them and odometry_qos).
+GRAPH_PARAMETERS = ('source', 'record', 'realtime', 'retimed')
+
+
 def graph_topology(settings: dict[str, Any]) -> Topology:
     """The topology named by a node's graph parameters (popped from `settings`)."""
     source = str(settings.pop('source', 'simulator'))
@@ -69,14 +73,16 @@ def graph_topology(settings: dict[str, Any]) -> Topology:
         raise ConfigError(f'source: {source!r} is not one of {", ".join(SOURCES)}')
     record = settings.pop('record', False)
     realtime = settings.pop('realtime', False)
-    for name, value in (('record', record), ('realtime', realtime)):
+    retimed = settings.pop('retimed', False)
+    for name, value in (('record', record), ('realtime', realtime), ('retimed', retimed)):
         if not isinstance(value, bool):
             raise ConfigError(f'{name}: {value!r} is not a boolean')
     try:
         odometry_qos = contract.qos_profile(str(settings.pop('odometry_qos', 'sensor_data')))
     except ValueError as exc:
         raise ConfigError(f'odometry_qos: {exc}') from None
-    return topology(source, recorded=record, odometry_qos=odometry_qos, realtime=realtime)
+    return topology(source, recorded=record, odometry_qos=odometry_qos, realtime=realtime,
+                    retimed=retimed)
 
 
 class Diagnostics:

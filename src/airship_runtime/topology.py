@@ -93,10 +93,13 @@ class Topology:
 
 
 def topology(source: Source = 'simulator', *, recorded: bool = False,
-             odometry_qos: Qos = contract.SENSOR_QOS, realtime: bool = False) -> Topology:
+             odometry_qos: Qos = contract.SENSOR_QOS, realtime: bool = False,
+             retimed: bool = False) -> Topology:
     """The graph of the control loop around `source`: the simulator, a replayed bag (its clock
     and odometry), or a real vehicle's odometry (telemetry: `odometry_qos`, the reference timed by
-    the estimate of each accepted odometry). In real time, inputs keep only the newest sample."""
+    the estimate of each accepted odometry). In real time, inputs keep only the newest sample.
+    `retimed`: the trajectory generator re-times the path with the observer's estimates (of the
+    previous step; in telemetry, of the same)."""
     loop_qos = contract.REALTIME_QOS if realtime or source == 'telemetry' else contract.LOCKSTEP_QOS
     odometry = Input(contract.ODOM, 'same', odometry_qos if source == 'telemetry' else loop_qos)
     observer = NodeSpec('observer', (odometry, Input(contract.ACTUATORS, 'previous', loop_qos)),
@@ -105,7 +108,13 @@ def topology(source: Source = 'simulator', *, recorded: bool = False,
         contract.ESTIMATE_ODOM, contract.ESTIMATE_LUMPED_UNCERTAINTY, contract.REFERENCE)),
         (contract.ACTUATORS, contract.WRENCH, contract.CONTROLLER_STATE))
     timing = contract.ESTIMATE_ODOM if source == 'telemetry' else contract.CLOCK
-    trajectory = NodeSpec('trajectory_generator', (Input(timing, 'same', loop_qos),),
+    estimates: tuple[Input, ...] = ()
+    if retimed and source == 'telemetry':
+        estimates = (Input(contract.ESTIMATE_LUMPED_UNCERTAINTY, 'same', loop_qos),)
+    elif retimed:
+        estimates = tuple(Input(topic, 'previous', loop_qos) for topic in (
+            contract.ESTIMATE_ODOM, contract.ESTIMATE_LUMPED_UNCERTAINTY))
+    trajectory = NodeSpec('trajectory_generator', (Input(timing, 'same', loop_qos), *estimates),
                           (contract.REFERENCE,))
     commands = (Input(contract.ACTUATORS, 'previous', loop_qos),)
     sources = {

@@ -478,13 +478,15 @@ def graph_parameters(scenario_source: str, scenario: Any, observer_config: Any,
                      watchdog_timeout_s: float = 0.5) -> dict[str, dict[str, Any]]:
     """The resolved ROS parameters of every node of one graph run (scenario_source: packaged
     name or path; the configs are the validated dataclasses). Every node gets the graph's
-    parameters (`source`, `record`, `realtime`), from which it builds the same topology.
+    parameters (`source`, `record`, `realtime`, `retimed`), from which it builds the same
+    topology.
     Telemetry: odometry from outside with the sensor-data QoS, the watchdog on. Replay: the
     bag `replay` takes the simulator's place."""
     from airship_sil.rundir import plain
 
     source_kind = 'telemetry' if telemetry else 'replay' if replay is not None else 'simulator'
-    graph = {'source': source_kind, 'record': record, 'realtime': realtime}
+    graph = {'source': source_kind, 'record': record, 'realtime': realtime,
+             'retimed': scenario.reference_retiming.enabled}
     source = Path(scenario_source)
     scenario_source = str(source.resolve()) if source.is_file() else str(scenario_source)
     parameters = {

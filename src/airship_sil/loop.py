@@ -110,7 +110,7 @@ def loop_steps(scenario: Scenario, controller_config: ControllerConfig,
     vehicle = simulator.plant.vehicle
     return {'simulator': simulator, 'observer': ObserverStep(vehicle, observer_config),
             'controller': ControllerStep(vehicle, controller_config),
-            'trajectory_generator': TrajectoryStep(scenario.trajectory)}
+            'trajectory_generator': TrajectoryStep(scenario)}
 
 
 def run_closed_loop(scenario: Scenario, controller_config: ControllerConfig,
@@ -137,7 +137,8 @@ def run_closed_loop(scenario: Scenario, controller_config: ControllerConfig,
                 progress(stamp / 1e9)
 
     start = time.perf_counter()
-    run_in_process(topology('simulator'), steps, record)
+    run_in_process(topology('simulator', retimed=scenario.reference_retiming.enabled), steps,
+                   record)
     log.wall_time_s = time.perf_counter() - start
     wrap_pose_angles(log.signals)
     log.covariance_resets = steps['observer'].observer.covariance_resets

@@ -30,6 +30,7 @@ from rclpy.node import Node
 
 from airship_msgs import contract
 from airship_runtime.ros import (
+    GRAPH_PARAMETERS,
     Diagnostics,
     ReadyAnnouncer,
     graph_topology,
@@ -71,7 +72,7 @@ class RecorderNode(Node):
             odometry_qos = contract.qos_profile(str(self.settings.get('odometry_qos', 'lockstep')))
         except ValueError as exc:
             raise ConfigError(f'odometry_qos: {exc}') from None
-        graph = graph_topology({key: self.settings[key] for key in ('source', 'record', 'realtime')
+        graph = graph_topology({key: self.settings[key] for key in GRAPH_PARAMETERS
                                 if key in self.settings})
         self._expected = []
         for name, topic in topics.items():

@@ -2,7 +2,8 @@
 
 One multi-process graph and one composed graph of the same scenario run side by side on two
 domain ids; their bags are compared with each other, with the contract and with the in-process
-loop.
+loop. A third graph re-times its reference (the trajectory generator then reads the observer's
+estimates) and is compared with the in-process loop.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from airship_sil.bag import read_run
 from airship_sil.loop import SIGNALS, run_scenario
 
 GUST = Path(__file__).with_name('gust.yaml')
+GUST_RETIMED = Path(__file__).with_name('gust-retimed.yaml')
 DURATION_S = 4.0
 STEPS = 2000
 STEP_NS = 2_000_000
@@ -109,3 +111,16 @@ def test_graph_flies_as_the_in_process_loop(runs) -> None:
 def test_composed_graph_publishes_the_same_bytes(messages) -> None:
     for topic in LOOP_TOPICS:
         assert messages['composed'][topic.name] == messages['multi_process'][topic.name], topic.name
+
+
+def test_a_retimed_graph_flies_as_the_in_process_loop(start_module_graph) -> None:
+    graph = start_module_graph('retimed', duration_s=DURATION_S, scenario=GUST_RETIMED)
+    graph.wait(timeout_s=240)
+    graph.finish()
+    scenario = load_scenario(GUST_RETIMED, duration_s=DURATION_S)
+    flown = read_run(graph.directory / 'bag', {})
+    in_process = run_scenario(scenario, 'usmc')
+    for name in SIGNALS:
+        np.testing.assert_allclose(flown[name], in_process[name], rtol=0, atol=1e-9, err_msg=name)
+    speed = np.hypot(*flown['reference_eta_dot'][:, :2].T)
+    assert speed[0] == pytest.approx(5.0) and speed[-1] < 4.8      # slowed (0.1 m/s^2 at most)

@@ -122,7 +122,7 @@ def test_invalid_yaml_and_unknown_names_are_named(tmp_path: Path) -> None:
     broken.write_text('name: [unclosed\n')
     with pytest.raises(ConfigError, match='broken.yaml: not valid YAML'):
         load_scenario(broken)
-    with pytest.raises(ConfigError, match="'no_such' is neither a file nor a packaged scenario; packaged: paper"):
+    with pytest.raises(ConfigError, match="'no_such' is neither a file nor a packaged scenario; packaged: model-change, paper"):
         load_scenario('no_such')
     with pytest.raises(ConfigError, match='must hold a mapping'):
         load_scenario(write(tmp_path, [1, 2, 3]))

@@ -7,7 +7,13 @@ the difference of the last controller against the first; for a single axis, thos
 Sampled axes are cut into `SAMPLE_BINS` equal bins of their range. The envelope edge: per
 value of `envelope.per`, the largest value of `envelope.along` up to which every run holds.
 The worst runs by the first success rule, each with its scenario file and the
-`airship-sil run` command that flies it again through the graph.
+`airship-sil run` command that flies it again through the graph (its report shades the spans
+whose reference is infeasible).
+
+Feasibility: a run's reference is *feasible with margin* when its worst margin over the whole
+run is at least SPARE_MARGIN (no instant needs more than 80 % of an actuator's limit). The
+report counts, per controller, the runs that hold among those and among the others, and maps
+the share of time the reference is infeasible.
 """
 
 from __future__ import annotations
@@ -37,6 +43,9 @@ from airship_sil.rundir import strict_json  # noqa: E402
 
 SAMPLE_BINS = 6
 WORST_RUNS = 5
+SPARE_MARGIN = 0.2
+WORST_MARGIN = f'{METRIC_PREFIX}whole_run.feasibility.worst_margin'
+INFEASIBLE_FRACTION = f'{METRIC_PREFIX}whole_run.feasibility.infeasible_fraction'
 
 
 def _column(table: pa.Table, name: str) -> np.ndarray:
@@ -175,7 +184,31 @@ def quantities(campaign: Campaign, table: pa.Table, held: np.ndarray) -> list[Qu
                      (0.0, 1.0), 'RdYlGn', higher_is_better=True),
             Quantity('worst', f'worst {rule.metric}' + ('' if sign > 0 else ' (negated)'),
                      sign * metric, 'max', None, 'viridis_r', higher_is_better=False,
-                     log=sign > 0)]
+                     log=sign > 0),
+            Quantity('infeasible', 'share of the time the reference is infeasible',
+                     _column(table, INFEASIBLE_FRACTION).astype(float), 'mean', (0.0, 1.0),
+                     'Reds', higher_is_better=False)]
+
+
+def feasibility_summary(campaign: Campaign, table: pa.Table, held: np.ndarray
+                        ) -> dict[str, Any]:
+    """Per controller: the runs whose reference is feasible with margin (module docstring), how
+    many of them hold and their worst value of the first rule's metric; the same for the rest."""
+    rule = campaign.spec.success[0]
+    metric = _column(table, f'{METRIC_PREFIX}{rule.metric}').astype(float)
+    margin = _column(table, WORST_MARGIN).astype(float)
+    kinds = _column(table, 'controller')
+    spare = np.nan_to_num(margin, nan=-np.inf) >= SPARE_MARGIN
+    summary: dict[str, Any] = {'spare_margin': SPARE_MARGIN, 'metric': rule.metric}
+    for kind in campaign.spec.controllers:
+        summary[kind] = {}
+        for name, group in (('feasible_with_margin', spare), ('others', ~spare)):
+            rows = (kinds == kind) & group
+            values = metric[rows][np.isfinite(metric[rows])]
+            summary[kind][name] = {'runs': int(rows.sum()), 'held': int(np.sum(rows & held)),
+                                   'worst': float(values.max() if rule.at_most is not None
+                                                  else values.min()) if values.size else None}
+    return summary
 
 
 def envelope_edges(campaign: Campaign, table: pa.Table, held: np.ndarray) -> dict[str, Any]:
@@ -249,10 +282,16 @@ def worst_runs(campaign: Campaign, table: pa.Table, out: Path,
                 'values': {path: table.column(f'{AXIS_PREFIX}{path}')[row].as_py()
                            for path in campaign.axes},
                 rule.metric: metric[row] if math.isfinite(metric[row]) else None,
+                **{name: _finite_or_none(table.column(column)[row].as_py()) for name, column in
+                   (('worst_margin', WORST_MARGIN), ('infeasible_fraction', INFEASIBLE_FRACTION))},
                 'command': shlex.join(['airship-sil', 'run', '--scenario', str(scenario_file),
                                        '--controller', kind, *command_flags])}
             worst[kind].append(record)
     return worst
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    return value if value is not None and math.isfinite(value) else None
 
 
 def _slug(path: str) -> str:
@@ -294,7 +333,8 @@ def write_campaign_report(campaign: Campaign, table: pa.Table, out: Path,
     document = {'campaign': campaign.spec.name, 'source': str(campaign.source),
                 'success': [rule.describe() for rule in campaign.spec.success],
                 'axes': campaign.axes, 'runs': len(campaign.cases), 'stored': len(rows),
-                'controllers': summary, 'envelope': edges, 'worst': worst, 'engine': engine}
+                'controllers': summary, 'feasibility': feasibility_summary(campaign, table, held),
+                'envelope': edges, 'worst': worst, 'engine': engine}
     (out / 'campaign.json').write_text(
         json.dumps(strict_json(document), indent=2, allow_nan=False) + '\n')
     path = out / 'report.html'
@@ -318,6 +358,20 @@ def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> 
                      + ''.join(f'<td>{counts[s]}</td>' for s in STATUSES)
                      + f'<td>{counts["held"]} ({counts["share_held"]:.0%})</td></tr>')
     parts.append('</table>')
+    feasibility = document['feasibility']
+    parts.append(f'<h2>Feasibility</h2><p>A reference is feasible with margin when no instant of '
+                 f'the run needs more than {1 - feasibility["spare_margin"]:.0%} of an actuator\'s '
+                 'limit (worst margin at least '
+                 f'{feasibility["spare_margin"]:g}); the others need more, or more than the '
+                 'actuators have, somewhere.</p><table><tr><th>controller</th><th>reference</th>'
+                 f'<th>runs</th><th>hold</th><th>worst {esc(feasibility["metric"])}</th></tr>')
+    for kind in campaign.spec.controllers:
+        for group, counts in feasibility[kind].items():
+            worst_value = 'none' if counts['worst'] is None else f'{counts["worst"]:.3g}'
+            parts.append(f'<tr><td>{kind.upper()}</td><td>{group.replace("_", " ")}</td>'
+                         f'<td>{counts["runs"]}</td><td>{counts["held"]}</td>'
+                         f'<td>{worst_value}</td></tr>')
+    parts.append('</table>')
     edges = document['envelope']
     if edges:
         parts.append(f'<h2>Envelope edge: the largest {esc(edges["along"])} up to which every '
@@ -337,7 +391,8 @@ def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> 
     parts.append(f'<h2>Worst runs by {esc(rule.metric)}</h2><p>Each command flies the run again '
                  'through the graph and records its bag (add <code>--in-process</code> for the '
                  'loop without ROS).</p><table><tr><th>controller</th><th>case</th><th>values</th>'
-                 f'<th>{esc(rule.metric)}</th><th>status</th><th>command</th></tr>')
+                 f'<th>{esc(rule.metric)}</th><th>reference infeasible</th><th>worst margin</th>'
+                 '<th>status</th><th>command</th></tr>')
     for kind, runs in document['worst'].items():
         for run in runs:
             value = run[rule.metric]
@@ -345,10 +400,16 @@ def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> 
             values = ', '.join(f'{esc(k)}={v:g}' if isinstance(v, float) else
                                f'{esc(k)}={esc(str(v))}' for k, v in run['values'].items())
             parts.append(f'<tr><td>{kind.upper()}</td><td>{run["case"]}</td><td>{values}</td>'
-                         f'<td>{shown}</td><td>{esc(run["status"])}</td>'
+                         f'<td>{shown}</td><td>{_shown(run["infeasible_fraction"], ".0%")}</td>'
+                         f'<td>{_shown(run["worst_margin"], ".2f")}</td>'
+                         f'<td>{esc(run["status"])}</td>'
                          f'<td><code>{esc(run["command"])}</code></td></tr>')
     parts.append('</table>')
     return '\n'.join(parts) + '\n'
+
+
+def _shown(value: float | None, style: str) -> str:
+    return 'n/a' if value is None else format(value, style)
 
 
 __all__ = ['envelope_edges', 'maps', 'worst_runs', 'write_campaign_report']

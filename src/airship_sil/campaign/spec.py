@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, Strict
 from pydantic.dataclasses import dataclass
 from scipy.stats import qmc
 
@@ -45,7 +45,7 @@ from airship_sil.rundir import plain
 MAX_RUNS = 100_000
 #: Values of one grid axis, at most (a map of more columns than this cannot be read).
 MAX_AXIS_VALUES = 1000
-Scalar = Real | Integer | str
+Scalar = Annotated[bool, Strict()] | Real | Integer | str
 #: A field path: names or indices joined by dots.
 FieldPath = Annotated[str, Field(pattern=r'^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$')]
 #: A campaign's name names its output folder.
