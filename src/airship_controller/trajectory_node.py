@@ -10,14 +10,15 @@ are used) and the graph parameters of the runtime.
 
 from __future__ import annotations
 
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-from airship_controller.retiming import ReferenceRetimer
 from airship_controller.trajectory import make_trajectory
-from airship_model import model
 from airship_model.scenario import Scenario, load_scenario
 from airship_msgs import contract
 from airship_runtime.step import Arrays
+
+if TYPE_CHECKING:
+    from airship_controller.retiming import ReferenceRetimer
 
 
 class TrajectoryStep:
@@ -26,10 +27,13 @@ class TrajectoryStep:
 
     def __init__(self, scenario: Scenario) -> None:
         self.trajectory = make_trajectory(scenario.trajectory)
-        retiming = scenario.reference_retiming
-        self.retimer = (ReferenceRetimer(self.trajectory.path, retiming,
-                                         model.plant_params(scenario.load_vehicle()))
-                        if retiming.enabled else None)
+        self.retimer: ReferenceRetimer | None = None
+        if scenario.reference_retiming.enabled:    # only then the node imports the planner
+            from airship_controller.retiming import ReferenceRetimer
+            from airship_model import model
+
+            self.retimer = ReferenceRetimer(self.trajectory.path, scenario.reference_retiming,
+                                            model.plant_params(scenario.load_vehicle()))
         self._start: int | None = None
 
     @classmethod

@@ -45,7 +45,7 @@ from airship_sil.rundir import plain
 MAX_RUNS = 100_000
 #: Values of one grid axis, at most (a map of more columns than this cannot be read).
 MAX_AXIS_VALUES = 1000
-Scalar = Annotated[bool, Strict()] | Real | Integer | str
+Scalar = Real | Integer | Annotated[bool, Strict()] | str
 #: A field path: names or indices joined by dots.
 FieldPath = Annotated[str, Field(pattern=r'^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$')]
 #: A campaign's name names its output folder.
