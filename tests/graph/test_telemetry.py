@@ -138,10 +138,16 @@ def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> Non
         assert readers == 2                                         # and the recorder
         vehicle.wait(lambda: vehicle.odometry.get_subscription_count() >= readers
                      and vehicle.command_subscription.get_publisher_count() >= 1, graph)
-        vehicle.feed(1.0)                     # the first steps of each node (caches, buffers)
-        first = set(vehicle.stamps)
+        # The first steps of each node (caches, buffers): on a slow day they take more than the
+        # first second (this test failed so on 2026-12-17 on the commit that had passed the day
+        # before), so feed until an odometry is answered, for 6 s at most.
+        for _ in range(12):
+            vehicle.feed(0.5)
+            first = set(vehicle.stamps)
+            if any(stamp_ns(m.header.stamp) in first for _, m in vehicle.commands):
+                break
         assert any(stamp_ns(m.header.stamp) in first for _, m in vehicle.commands), \
-            'no odometry of the first second answered'
+            'no odometry of the first 6 s answered'
         counted_from = len(vehicle.stamps)
         vehicle.feed(2.0)
         fed = set(vehicle.stamps[counted_from:])
