@@ -10,18 +10,22 @@ import pytest
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
 from airship_model.scenario import load_scenario
-from airship_sil.graph import STALL_TIMEOUT_S, Graph, graph_parameters, parameter_file
+from airship_sil.graph import Graph, graph_parameters, parameter_file
 
 GUST = Path(__file__).with_name('gust.yaml')
 
 StartGraph = Callable[..., Graph]
+#: The stall timeout of the tests' graphs: on a fresh clone a node's first steps compile for
+#: tens of seconds on a slow day (2026-12-17), past the runner's default 5 s; the stall test sets
+#: its own.
+FIRST_STEPS_S = 120.0
 
 
 def _starter(root: Path, graphs: list[Graph], next_domain_id: Callable[[], int]) -> StartGraph:
     def start(name: str, *, duration_s: float, kind: str = 'usmc', compose: bool = False,
               seed: int = 0, scenario: str | Path = GUST,
               recorder: dict[str, object] | None = None, domain_id: int | None = None,
-              stall_timeout_s: float = STALL_TIMEOUT_S) -> Graph:
+              stall_timeout_s: float = FIRST_STEPS_S) -> Graph:
         directory = root / name
         directory.mkdir(parents=True)
         loaded = load_scenario(scenario, duration_s=duration_s, seed=seed)
