@@ -46,12 +46,4 @@ log = run_scenario(scenario, 'usmc')
 run_metrics(log, scenario, scenario.load_vehicle())
 bag = pathlib.Path(tempfile.mkdtemp(prefix='airship-sil-warm-')) / 'bag'
 read_run(write_run_bag(log, bag, {}), {})"
-    # The graph's nodes step on arrays decoded from CDR bytes (read-only buffers), which numba
-    # compiles apart from the in-process loop's: fly the graph once too, with time to compile
-    # (a node compiling in a test's graph used to stall it past its 5 s stall timeout).
-    echo "compiling what the graph's nodes run (numba, once)"
-    warm=$(mktemp -d -t airship-sil-warm-XXXXXX)
-    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST .venv/bin/airship-sil run --controller both \
-        --duration 0.5 --stall-timeout 600 --quiet --out "$warm/run" >/dev/null \
-        || echo "setup: the warm-up graph failed (see $warm/run); continuing" >&2
 fi

@@ -59,7 +59,7 @@ def feasibility(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> Feasibilit
     t = log['t'][:, 0]
     every = max(1, round(FEASIBILITY_PERIOD_S / scenario.step_s))
     picked = np.arange(0, len(t), every)
-    margin = crab = np.full(len(picked), np.nan)
+    margin, crab = np.full(len(picked), np.nan), np.full(len(picked), np.nan)
     if log.tracked_from == 'truth' and len(t) > 1:
         eta, eta_dot = log['reference_eta'], log['reference_eta_dot']
         eta_ddot = np.gradient(eta_dot, t, axis=0)
