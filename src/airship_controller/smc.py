@@ -4,15 +4,20 @@ Tracking error e = eta - eta_d (angles wrapped), sliding surface s = e_dot + Lam
     tau = M J^-1 (eta_dd_d - J_dot nu - Lambda e_dot - K sw(s / Phi)) - (F_d + A_0 + G) - d_hat
 with the nominal model (A_0: aerodynamics with the surfaces neutral; the surfaces are allocated)
 and d_hat = 0 for the SMC. USMC uses the same gains: that is the paper's comparison. The USMC
-passes the UKF's estimate through a first-order low-pass (`estimate_filter_s`): a UKF quick
-enough to keep its state estimate unbiased under a changing d jitters from step to step, and
-that jitter would otherwise go straight into the thrust.
+passes the UKF's estimate through a first-order low-pass per DOF (`estimate_filter_s`): a UKF
+quick enough to keep its state estimate unbiased under a changing d jitters from step to step,
+and that jitter would otherwise go straight into the thrust. The yaw's is short: its estimate
+closes a loop through the rudder, which a lag destabilizes when the rudder is weaker than the
+nominal model's.
 The vehicle cannot make a pure side force, so the lateral position is tracked through the yaw
 reference: psi_d = psi_path - atan(e_ct / lookahead), e_ct the cross-track error (m, > 0 right of
-the path). The lateral lumped uncertainty d_Y, which no actuator can cancel, is cancelled by
-sideslip instead (USMC only): psi_d -= d_Y / (q |CY_beta|), CY_beta = 2 (CY1 + CY2) the hull and
-fin side-force slope. In a steady crosswind w this is the crab angle w / V, because the nominal
-model's d_Y = q CY_beta w / V does not depend on the heading. Desired roll and pitch are zero.
+the path). The side force the vehicle needs is made by sideslip instead:
+psi_d += (Y_turn - d_Y) / (q |CY_beta|), CY_beta = 2 (CY1 + CY2) the hull and fin side-force
+slope. Y_turn, from the nominal model, is what the reference's turn needs (both controllers): the
+centripetal force beyond the aerodynamics at zero sideslip. d_Y is the lateral lumped uncertainty,
+which no actuator can cancel (USMC only; zero for the SMC). In a steady crosswind w the d_Y term
+is the crab angle w / V, because the nominal model's d_Y = q CY_beta w / V does not depend on the
+heading. Desired roll and pitch are zero.
 """
 
 from __future__ import annotations
@@ -41,6 +46,8 @@ from airship_model.vehicle import Vehicle
 PositiveVector = tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
                        Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
                        Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]]
+FilterTime = Annotated[Real, Field(ge=0, le=10)]  # s; 0 passes the estimate straight through
+FilterVector = tuple[FilterTime, FilterTime, FilterTime, FilterTime, FilterTime, FilterTime]
 Priority = Literal[1, 2]  # an axis of the allocation: 1 allocated first, 2 gets what is left
 SWITCHING_FUNCTIONS = ('sign', 'sat', 'tanh')
 
@@ -61,7 +68,7 @@ class ControllerConfig:
     input_weights: PositiveVector  # on v / half range
     aileron_share: Annotated[Real, Field(gt=0, lt=1)]  # of the elevator travel
     max_crab_deg: Annotated[Real, Field(ge=0, le=60)]  # sideslip feedforward limit
-    estimate_filter_s: Annotated[Real, Field(ge=0, le=10)]  # low-pass on d_hat, s (USMC)
+    estimate_filter_s: FilterVector  # per DOF low-pass on d_hat, s (USMC)
 
 
 @dataclass(frozen=True)
@@ -106,15 +113,37 @@ def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot
 
 
 @njit(cache=True)
-def crab_angle(side_uncertainty_N: float, airspeed_m_s: float, params: np.void,
+def crab_angle(side_force_N: float, airspeed_m_s: float, params: np.void,
                limit_rad: float) -> float:
-    """Heading offset (rad, > 0 nose right) whose sideslip cancels a lateral lumped uncertainty
-    d_Y (N, body FRD): -d_Y / (q |CY_beta|), limited to +-limit_rad; zero without airspeed."""
+    """Heading offset (rad, > 0 nose right) whose sideslip makes a side force Y (N, body FRD,
+    > 0 right): Y / (q |CY_beta|), limited to +-limit_rad; zero without airspeed."""
     qbar = 0.5 * params.rho * airspeed_m_s * airspeed_m_s
     slope = abs(2.0 * (params.CY1 + params.CY2)) * qbar
     if slope < 1e-6:
         return 0.0
-    return min(limit_rad, max(-limit_rad, -side_uncertainty_N / slope))
+    return min(limit_rad, max(-limit_rad, side_force_N / slope))
+
+
+@njit(cache=True)
+def turn_side_force(reference_eta: np.ndarray, reference_eta_dot: np.ndarray,
+                    reference_eta_ddot: np.ndarray, params: np.void) -> float:
+    """The side force (N, body FRD, > 0 right) that the nominal model needs beyond its
+    aerodynamics at zero sideslip to fly the reference's turn: the sway row of the inverse
+    dynamics at the reference's body velocity (u along the path, yaw rate r)."""
+    psi = reference_eta[5]
+    c, s = math.cos(psi), math.sin(psi)
+    nu = np.zeros(6)
+    nu[0] = c * reference_eta_dot[0] + s * reference_eta_dot[1]
+    nu[5] = reference_eta_dot[5]
+    nu_dot = np.zeros(6)
+    nu_dot[0] = c * reference_eta_ddot[0] + s * reference_eta_ddot[1]
+    nu_dot[5] = reference_eta_ddot[5]
+    level = reference_eta.copy()
+    level[3] = 0.0
+    level[4] = 0.0
+    known = (model.coriolis_centrifugal(nu, params) + model.aerodynamics(nu, np.zeros(6), params)
+             + model.aerostatics(level, params))
+    return model.mat_vec(params.M, nu_dot)[1] - known[1]
 
 
 @njit(cache=True)
@@ -148,7 +177,8 @@ def control_step(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
                                          lookahead_m)
     airspeed = math.sqrt(nu[0] * nu[0] + nu[1] * nu[1] + nu[2] * nu[2])
     eta_d = reference_eta.copy()
-    eta_d[5] = psi_d + crab_angle(estimate[1], airspeed, params, max_crab_rad)
+    side_force = turn_side_force(reference_eta, reference_eta_dot, reference_eta_ddot, params)
+    eta_d[5] = psi_d + crab_angle(side_force - estimate[1], airspeed, params, max_crab_rad)
     eta_dot_d = reference_eta_dot.copy()
     eta_dot_d[5] = psi_dot_d
     tau, surface, error = sliding_mode_law(eta, nu, eta_d, eta_dot_d, reference_eta_ddot,
@@ -181,18 +211,21 @@ class SlidingModeController:
         self._v_max = np.array([thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]])
         self._u_min, self._u_max = u_min, u_max
         self._max_crab = math.radians(config.max_crab_deg)
+        self._filter_s = np.array(config.estimate_filter_s)
         self._estimate: np.ndarray | None = None
         self._estimate_t: float | None = None
 
     def filtered_estimate(self, t: float, lumped_uncertainty: np.ndarray) -> np.ndarray:
-        """The USMC's low-passed lumped uncertainty at time t (s); zeros for the SMC."""
+        """The USMC's low-passed lumped uncertainty at time t (s), per DOF; zeros for the SMC."""
         if not self._use_estimate:
             return np.zeros(6)
-        if self._estimate is None or self._estimate_t is None or self.config.estimate_filter_s == 0:
+        if self._estimate is None or self._estimate_t is None:
             self._estimate = np.array(lumped_uncertainty, dtype=float)
         else:
             dt = max(t - self._estimate_t, 0.0)
-            gain = 1.0 - math.exp(-dt / self.config.estimate_filter_s)
+            gain = np.ones(6)
+            lagged = self._filter_s > 0.0
+            gain[lagged] = 1.0 - np.exp(-dt / self._filter_s[lagged])
             self._estimate = self._estimate + gain * (lumped_uncertainty - self._estimate)
         self._estimate_t = t
         return self._estimate

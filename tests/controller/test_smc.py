@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from airship_controller.smc import SlidingModeController, load_controller_config
+from airship_controller.smc import (
+    SlidingModeController,
+    load_controller_config,
+    turn_side_force,
+)
 from airship_controller.trajectory import Reference
+from airship_model.model import plant_params
 from airship_model.vehicle import Vehicle
 
 
@@ -47,6 +54,35 @@ def test_a_side_uncertainty_turns_the_usmc_heading_reference_into_the_wind(vehic
         0.0, eta, nu, reference, np.zeros(6))
     pushed_left = usmc.command(0.0, eta, nu, reference, np.array([0, -10.0, 0, 0, 0, 0]))
     assert pushed_left.eta_d[5] > calm.eta_d[5] + 0.05              # crab to the right
+
+
+def test_both_controllers_lead_the_heading_into_a_turn(vehicle: Vehicle) -> None:
+    # On the reference of a right turn (5 m/s, 0.2 rad/s), flown exactly, the heading reference
+    # leads the path by the sideslip whose side force is the turn's centripetal need.
+    reference = Reference(0.0, np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0]),
+                          np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.2]), np.zeros(6))
+    nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.2])
+    turn = turn_side_force(reference.eta, reference.eta_dot, reference.eta_ddot,
+                           plant_params(vehicle))
+    assert turn > 0.0                                                # to the right: inwards
+    for kind in ('smc', 'usmc'):
+        controller = SlidingModeController(vehicle, load_controller_config(kind=kind))
+        lead = controller.command(0.0, reference.eta, nu, reference, np.zeros(6)).eta_d[5]
+        qbar = 0.5 * vehicle.rho * 5.0**2
+        assert lead == pytest.approx(turn / (qbar * abs(2.0 * (vehicle.CY1 + vehicle.CY2))))
+        assert 0.02 < lead < math.radians(30.0)
+    straight = Reference(0.0, reference.eta, np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                         np.zeros(6))
+    assert turn_side_force(straight.eta, straight.eta_dot, straight.eta_ddot,
+                           plant_params(vehicle)) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_yaw_estimate_passes_faster_than_the_forces(vehicle: Vehicle) -> None:
+    usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
+    usmc.filtered_estimate(0.0, np.zeros(6))
+    after = usmc.filtered_estimate(0.1, np.ones(6))                 # a unit step, 0.1 s later
+    np.testing.assert_allclose(after[:5], 1.0 - math.exp(-0.1 / 0.3))
+    assert after[5] == pytest.approx(1.0 - math.exp(-0.1 / 0.05))
 
 
 def vertical_wrench(controller: SlidingModeController, depth_error_m: float) -> float:

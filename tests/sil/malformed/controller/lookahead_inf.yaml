@@ -15,4 +15,4 @@ controller:
     input_weights: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]  # regularisation on v / half range
     aileron_share: 0.3333333333333333              # differential share of the elevator travel
     max_crab_deg: 30.0                             # limit of the USMC's sideslip feedforward
-    estimate_filter_s: 0.3                         # USMC: low-pass time constant on d_hat, s
+    estimate_filter_s: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]  # USMC: low-pass time constants on d_hat, s
