@@ -104,6 +104,13 @@ class MessageCodec:
         raise Rejected('wrong_shape', f'{len(data)} bytes: not the shape of the contract\'s '
                        f'{self.type_name} ({self.layout.size} bytes)')
 
+    def carried(self, arrays: Arrays) -> Arrays:
+        """The arrays as a reader of the message gets them: `decode(encode(stamp, arrays))`
+        without making the bytes (the fields hold float64 as the bytes do), so what the message
+        changes (the frames, Euler angles through a quaternion) changes here too."""
+        self.write(arrays, self.layout.views)
+        return self.from_fields({name: self.layout.views[name].copy() for name in self.fields})
+
     def decode_many(self, messages: list[bytes]) -> Arrays:
         """Core arrays of many messages of the contract's shape, with a leading axis."""
         records = self.layout.decode_many(messages)
