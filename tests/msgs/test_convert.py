@@ -96,6 +96,15 @@ ODOMETRY_ARRAYS = st.fixed_dictionaries({
     'std': st.lists(st.floats(0, 10), min_size=12, max_size=12).map(np.array)})
 
 
+def assert_carried_as_decoded(topic_codec: convert.MessageCodec, stamp: int, arrays: dict) -> None:
+    """What the in-process loop hands a reader is, bit for bit, what decoding the bytes gives."""
+    decoded = topic_codec.decode(topic_codec.encode(stamp, arrays))
+    carried = topic_codec.carried(arrays)
+    assert carried.keys() == decoded.keys()
+    for key in decoded:
+        np.testing.assert_array_equal(carried[key], decoded[key], err_msg=key)
+
+
 @settings(max_examples=60, deadline=None)
 @given(arrays=ODOMETRY_ARRAYS, stamp=stamps)
 def test_odometry_codec_round_trip_and_oracle(arrays: dict, stamp: int) -> None:
@@ -112,6 +121,8 @@ def test_odometry_codec_round_trip_and_oracle(arrays: dict, stamp: int) -> None:
         np.testing.assert_allclose(back['eta'], eta, rtol=1e-12, atol=1e-6)
         np.testing.assert_allclose(back['nu'], arrays['nu'])
         np.testing.assert_allclose(back['std'], arrays['std'], rtol=1e-12, atol=1e-150)  # std**2 underflows
+        assert_carried_as_decoded(topic_codec, stamp, {'eta': eta, 'nu': arrays['nu'],
+                                                       'std': arrays['std']})
 
 
 @settings(max_examples=60, deadline=None)
@@ -138,6 +149,7 @@ def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, ki
         assert significant(cls, message, serialize_message(message)) == significant(cls, message, data)
         back = topic_codec.decode(serialize_message(message))
         assert codec.stamp_ns(data) == stamp
+        assert_carried_as_decoded(topic_codec, stamp, arrays)
         for key, value in back.items():
             expected = arrays.get(key)
             if key == 'std' and expected is None:
