@@ -157,7 +157,7 @@ def _describe(error: Mapping[str, Any], cls: type) -> str:
         return (f'{_field_path(loc)}.kind = {error["ctx"]["tag"]!r} is not allowed (allowed: '
                 f'{error["ctx"]["expected_tags"]})')
     msg = str(error['msg']).removeprefix('Value error, ')
-    msg = msg.replace('Input should be', 'allowed:')
+    msg = msg.replace('Input should be', 'allowed:').replace('a valid tuple', 'a list')
     value = error.get('input')
     field = _field_path(loc)
     if kind == 'value_error' and not loc:

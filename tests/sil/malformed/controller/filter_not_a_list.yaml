@@ -1,0 +1,21 @@
+# Malformed on purpose: one time constant where the file takes one per DOF (the form before 2026-12-18).
+# expect: estimate_filter_s = 0.3 is not allowed (allowed: a list)
+# ROS 2 parameters of the controller node (and of the in-process loop). Vectors are per DOF
+# [x, y, z, phi, theta, psi] in SI units, or per virtual input [Fx, Fz, de, da, dr, Tt].
+# One set of gains for the vehicle: SMC and USMC use the same ones (the paper's comparison).
+controller:
+  ros__parameters:
+    kind: usmc                                     # smc | usmc
+    switching: sat                                 # sign | sat | tanh
+    surface_slope: [0.4, 0.4, 0.4, 1.0, 1.0, 1.0]  # Lambda, 1/s
+    switching_gain: [0.5, 0.5, 0.5, 1.0, 1.0, 1.0] # K, m/s^2 and rad/s^2
+    boundary_layer: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0] # Phi, m/s and rad/s
+    cross_track_lookahead_m: 15.0
+    tau_weights: [1.0, 0.01, 1.0, 1.0, 1.0, 1.0]   # low on Y: no pure side force can be made
+    axis_priority: [1, 1, 1, 2, 2, 1]              # roll and pitch get what X, Y, Z, N leave
+    input_weights: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]  # regularisation on v / half range
+    aileron_share: 0.3333333333333333              # differential share of the elevator travel
+    max_crab_deg: 30.0                             # limit of the USMC's sideslip feedforward
+    # USMC: low-pass time constants on d_hat per DOF, s. Short on yaw: the yaw estimate closes a
+    # loop through the rudder, and with a weak rudder a 0.3 s lag made it cycle (2026-12-18).
+    estimate_filter_s: 0.3
