@@ -129,7 +129,8 @@ def turn_side_force(reference_eta: np.ndarray, reference_eta_dot: np.ndarray,
                     reference_eta_ddot: np.ndarray, params: np.void) -> float:
     """The side force (N, body FRD, > 0 right) that the nominal model needs beyond its
     aerodynamics at zero sideslip to fly the reference's turn: the sway row of the inverse
-    dynamics at the reference's body velocity (u along the path, yaw rate r)."""
+    dynamics at the reference's body velocity (u along the path, yaw rate r), level (where
+    weight and buoyancy make no side force)."""
     psi = reference_eta[5]
     c, s = math.cos(psi), math.sin(psi)
     nu = np.zeros(6)
@@ -138,11 +139,7 @@ def turn_side_force(reference_eta: np.ndarray, reference_eta_dot: np.ndarray,
     nu_dot = np.zeros(6)
     nu_dot[0] = c * reference_eta_ddot[0] + s * reference_eta_ddot[1]
     nu_dot[5] = reference_eta_ddot[5]
-    level = reference_eta.copy()
-    level[3] = 0.0
-    level[4] = 0.0
-    known = (model.coriolis_centrifugal(nu, params) + model.aerodynamics(nu, np.zeros(6), params)
-             + model.aerostatics(level, params))
+    known = model.coriolis_centrifugal(nu, params) + model.aerodynamics(nu, np.zeros(6), params)
     return model.mat_vec(params.M, nu_dot)[1] - known[1]
 
 
@@ -212,6 +209,7 @@ class SlidingModeController:
         self._u_min, self._u_max = u_min, u_max
         self._max_crab = math.radians(config.max_crab_deg)
         self._filter_s = np.array(config.estimate_filter_s)
+        self._lagged = self._filter_s > 0.0                # the DOFs the low-pass acts on
         self._estimate: np.ndarray | None = None
         self._estimate_t: float | None = None
 
@@ -224,8 +222,7 @@ class SlidingModeController:
         else:
             dt = max(t - self._estimate_t, 0.0)
             gain = np.ones(6)
-            lagged = self._filter_s > 0.0
-            gain[lagged] = 1.0 - np.exp(-dt / self._filter_s[lagged])
+            gain[self._lagged] = 1.0 - np.exp(-dt / self._filter_s[self._lagged])
             self._estimate = self._estimate + gain * (lumped_uncertainty - self._estimate)
         self._estimate_t = t
         return self._estimate
