@@ -18,7 +18,7 @@ from collections.abc import Callable
 from airship_msgs.convert import topic_codec
 
 from airship_runtime.join import Arrays, Joiner
-from airship_runtime.step import Step
+from airship_runtime.step import Step, message_kind
 from airship_runtime.topology import Topology
 
 Output = Callable[[str, int, Arrays], None]
@@ -37,7 +37,7 @@ def run_in_process(topology: Topology, steps: dict[str, Step], on_output: Output
                             if any(item.topic == topic for item in spec.inputs)]
                for spec in topology.nodes for topic in spec.outputs}
     specs = {spec.name: spec for spec in topology.nodes}
-    carriers = {topic.name: topic_codec(topic, getattr(steps[spec.name], 'kind', 'usmc'))
+    carriers = {topic.name: topic_codec(topic, message_kind(steps[spec.name]))
                 for spec in topology.nodes for topic in spec.outputs if readers[topic.name]}
     queue = deque([(source.name, *joiners[source.name].begin())])
     source_steps = 0

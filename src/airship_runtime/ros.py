@@ -28,7 +28,7 @@ from rclpy.task import Future
 
 from airship_msgs import contract, convert
 from airship_runtime.join import STALL_REPORT_S, Joiner
-from airship_runtime.step import ConfigError, Step, exit_process
+from airship_runtime.step import ConfigError, Step, exit_process, message_kind
 from airship_runtime.topology import SOURCES, Topology, topology
 
 #: Parameters that rclpy declares on every node; they are not the step's.
@@ -173,7 +173,7 @@ class NodeRuntime(Node):
         self.step_function = make_step(settings)
         self.joiner = Joiner(self.spec, newest_wins=self.topology.newest_wins,
                              next_stamp=getattr(self.step_function, 'next_stamp', lambda _: 0))
-        kind = getattr(self.step_function, 'kind', 'usmc')
+        kind = message_kind(self.step_function)
         self._codecs = {topic.name: convert.topic_codec(topic, kind)
                         for topic in (*self.spec.outputs, *(i.topic for i in self.spec.inputs))}
         qos = ros_qos(contract.OUTPUT_QOS)

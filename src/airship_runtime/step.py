@@ -46,6 +46,12 @@ class WatchedStep(Step, Protocol):
         """What to publish when no input has come for the watchdog's time."""
 
 
+def message_kind(step: Step) -> str:
+    """The controller kind that a node's messages name (the controller's `kind`: its state
+    message carries it); 'usmc' for the other nodes, whose messages name none."""
+    return getattr(step, 'kind', 'usmc')
+
+
 def exit_process(code: int) -> NoReturn:
     """End a node's or the command line's process once everything is written, flushed and shut
     down: the interpreter's own teardown of the DDS and numba libraries takes one or two
