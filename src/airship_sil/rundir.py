@@ -13,6 +13,7 @@ from typing import Any
 
 import yaml
 
+from airship_model.config import ConfigError
 from airship_model.scenario import Scenario
 
 
@@ -44,10 +45,22 @@ def plain(value: Any) -> Any:
     return value.item() if hasattr(value, 'item') else value
 
 
+def claim_run_directory(directory: Path) -> None:
+    """Make `directory` this run's by creating its run.json exclusively: ConfigError if another
+    run has it, even one started at the same moment (a check for an empty directory is not
+    enough then: both would pass it and write over each other)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        (directory / 'run.json').open('x').close()
+    except FileExistsError:
+        raise ConfigError(f'{directory}: another run writes into it; give a new directory') from None
+
+
 def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, Any],
                      argv: list[str]) -> None:
-    """Write the resolved scenario, the nodes' resolved ROS parameters and run.json."""
-    directory.mkdir(parents=True, exist_ok=True)
+    """Claim the run directory, then write the resolved scenario, the nodes' resolved ROS
+    parameters and run.json."""
+    claim_run_directory(directory)
     (directory / 'scenario.yaml').write_text(yaml.safe_dump(plain(scenario), sort_keys=False))
     nodes = {node: {'ros__parameters': plain(config)} for node, config in parameters.items()}
     (directory / 'parameters.yaml').write_text(yaml.safe_dump(nodes, sort_keys=False))
@@ -103,5 +116,5 @@ def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
     return path
 
 
-__all__ = ['default_run_directory', 'mark_run', 'plain', 'project_revision', 'strict_json', 'write_metrics',
+__all__ = ['claim_run_directory', 'default_run_directory', 'mark_run', 'plain', 'project_revision', 'strict_json', 'write_metrics',
            'write_run_json', 'write_run_record']

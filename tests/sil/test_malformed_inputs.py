@@ -13,7 +13,9 @@ from pathlib import Path
 
 import pytest
 
+from airship_model.config import ConfigError
 from airship_sil.cli import main
+from airship_sil.rundir import claim_run_directory
 
 CORPUS = Path(__file__).with_name('malformed')
 PAPER = Path(__file__).parents[2] / 'src' / 'airship_model' / 'scenarios' / 'paper.yaml'
@@ -105,6 +107,18 @@ def test_an_existing_run_directory_is_refused_and_kept(tmp_path: Path, capsys) -
     assert code == 2 and 'exists and is not empty' in err and err.count('\n') == 1
     assert (out / 'run.json').read_text() == '{"the": "first run"}\n'
     assert sorted(p.name for p in out.iterdir()) == ['run.json']
+
+
+
+def test_two_runs_started_at_once_do_not_share_a_directory(tmp_path: Path) -> None:
+    """Both find the directory empty; the one that claims it second is refused and writes
+    nothing over the first's record."""
+    out = tmp_path / 'run'
+    claim_run_directory(out)
+    (out / 'run.json').write_text('{"the": "first run"}\n')
+    with pytest.raises(ConfigError, match='another run writes into it'):
+        claim_run_directory(out)
+    assert (out / 'run.json').read_text() == '{"the": "first run"}\n'
 
 
 @pytest.mark.parametrize('path', corpus('campaigns'), ids=lambda p: p.stem)
