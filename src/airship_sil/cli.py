@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import math
 import os
@@ -698,7 +699,8 @@ def failure(exc: Exception) -> tuple[str, int]:
         return f'the run failed: {exc}', 1
     if isinstance(exc, OSError):                  # a full disk, a folder one may not write to
         where = f'{exc.filename}: ' if exc.filename else ''
-        return f'{where}{exc.strerror or exc}', 1
+        remedy = '; free some space or give an --out on another disk' if exc.errno == errno.ENOSPC else ''
+        return f'{where}{exc.strerror or exc}{remedy}', 1
     if isinstance(exc, MemoryError):
         return 'out of memory (give a shorter --duration)', 1
     first = str(exc).splitlines()[0] if str(exc) else ''

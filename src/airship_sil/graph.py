@@ -11,6 +11,7 @@ import fcntl
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -139,6 +140,20 @@ def claim_domain(domain_id: int | None) -> DomainLock:
     start = os.getpid() % len(DEFAULT_DOMAIN_IDS)
     ids = list(DEFAULT_DOMAIN_IDS)
     return DomainLock.claim(ids[start:] + ids[:start])
+
+
+#: Less free space than this (bytes) on the run directory's device: it is full.
+DISK_FULL_BYTES = 1 << 20
+
+
+def disk_full_note(directory: Path) -> str:
+    """'the disk of DIRECTORY is full; ' when it has less than DISK_FULL_BYTES free (a node that
+    cannot write dies without a word: its log cannot be written either), else ''."""
+    try:
+        free = shutil.disk_usage(directory).free
+    except OSError:
+        return ''
+    return f'the disk of {directory} is full; ' if free < DISK_FULL_BYTES else ''
 
 
 @dataclass
@@ -308,8 +323,8 @@ class Graph:
                 if code == 2:                      # it refused its parameters or the domain
                     raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
                 raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
-                                 f'stopped; the last line of its log {dead.log_path}: '
-                                 f'{dead.error_line()}')
+                                 f'stopped; {disk_full_note(self.directory)}the last line of its '
+                                 f'log {dead.log_path}: {dead.error_line()}')
             if self.listener is not None and self.source is not None:
                 self.listener.poll(timeout_s=0.0, callbacks=50)
                 source = self.listener.recent(self.source, 2 * STALL_REPORT_S)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import signal
 import time
 
@@ -9,7 +10,8 @@ import pytest
 from rosbags.rosbag2 import Reader
 
 from airship_msgs import contract
-from airship_sil.graph import GraphError, GraphListener
+from airship_sil import graph as graph_module
+from airship_sil.graph import GraphError, GraphListener, disk_full_note
 from airship_sil.recover import recover
 
 STEP_NS = 2_000_000
@@ -72,3 +74,14 @@ def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, t
     assert loop_messages >= 0.99 * published_steps * LOOP_TOPICS, (loop_messages, published_steps)
     with Reader(tmp_path / 'recovered') as reader:
         assert reader.message_count == recovery.total
+
+
+def test_a_node_that_died_on_a_full_disk_is_said_to_have(tmp_path, monkeypatch) -> None:
+    """Its log is empty (it could not write that either): the error names the full disk."""
+    def usage(free: int):
+        return lambda _path: shutil._ntuple_diskusage(total=1 << 30, used=(1 << 30) - free,
+                                                      free=free)
+    monkeypatch.setattr(graph_module.shutil, 'disk_usage', usage(4096))
+    assert disk_full_note(tmp_path) == f'the disk of {tmp_path} is full; '
+    monkeypatch.setattr(graph_module.shutil, 'disk_usage', usage(graph_module.DISK_FULL_BYTES))
+    assert disk_full_note(tmp_path) == ''

@@ -8,13 +8,15 @@ controller parameter files); each says in its second line what the error must na
 
 from __future__ import annotations
 
+import errno
+import os
 import re
 from pathlib import Path
 
 import pytest
 
 from airship_model.config import ConfigError
-from airship_sil.cli import main
+from airship_sil.cli import failure, main
 from airship_sil.rundir import claim_run_directory
 
 CORPUS = Path(__file__).with_name('malformed')
@@ -131,3 +133,9 @@ def test_malformed_campaign(path: Path, tmp_path: Path, capsys) -> None:
     assert len(lines) == 1 and lines[0].startswith('airship-sil: error: '), captured.err
     assert expectation(path) in lines[0], (expectation(path), lines[0])
     assert not out.exists(), f'{out} was written'
+
+
+def test_a_full_disk_is_one_line_that_says_what_to_do() -> None:
+    message, code = failure(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
+    assert code == 1 and '\n' not in message
+    assert message == 'No space left on device; free some space or give an --out on another disk'
