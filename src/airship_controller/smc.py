@@ -38,6 +38,7 @@ from airship_controller.allocation import (
     allocate_prioritized,
     control_effectiveness,
 )
+from airship_controller.feasibility import required_wrench
 from airship_controller.trajectory import Reference
 from airship_model import model
 from airship_model.config import FILE_CONFIG, Real, load_ros_parameters
@@ -129,18 +130,11 @@ def turn_side_force(reference_eta: np.ndarray, reference_eta_dot: np.ndarray,
                     reference_eta_ddot: np.ndarray, params: np.void) -> float:
     """The side force (N, body FRD, > 0 right) that the nominal model needs beyond its
     aerodynamics at zero sideslip to fly the reference's turn: the sway row of the inverse
-    dynamics at the reference's body velocity (u along the path, yaw rate r), level (where
-    weight and buoyancy make no side force)."""
-    psi = reference_eta[5]
-    c, s = math.cos(psi), math.sin(psi)
-    nu = np.zeros(6)
-    nu[0] = c * reference_eta_dot[0] + s * reference_eta_dot[1]
-    nu[5] = reference_eta_dot[5]
-    nu_dot = np.zeros(6)
-    nu_dot[0] = c * reference_eta_ddot[0] + s * reference_eta_ddot[1]
-    nu_dot[5] = reference_eta_ddot[5]
-    known = model.coriolis_centrifugal(nu, params) + model.aerodynamics(nu, np.zeros(6), params)
-    return model.mat_vec(params.M, nu_dot)[1] - known[1]
+    dynamics (`feasibility.required_wrench`) at the reference's motion, heading along the path,
+    level (where weight and buoyancy make no side force)."""
+    tau, _ = required_wrench(reference_eta_dot[:3], reference_eta_ddot[:3], reference_eta[5],
+                             reference_eta_dot[5], reference_eta_ddot[5], params)
+    return tau[1]
 
 
 @njit(cache=True)

@@ -57,10 +57,12 @@ def test_a_side_uncertainty_turns_the_usmc_heading_reference_into_the_wind(vehic
 
 
 def test_both_controllers_lead_the_heading_into_a_turn(vehicle: Vehicle) -> None:
-    # On the reference of a right turn (5 m/s, 0.2 rad/s), flown exactly, the heading reference
-    # leads the path by the sideslip whose side force is the turn's centripetal need.
+    # On the reference of a right turn (north at 5 m/s, 0.2 rad/s: 1 m/s^2 towards the east),
+    # flown exactly, the heading reference leads the path by the sideslip whose side force is
+    # the turn's centripetal need.
     reference = Reference(0.0, np.array([0.0, 0.0, -50.0, 0.0, 0.0, 0.0]),
-                          np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.2]), np.zeros(6))
+                          np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.2]),
+                          np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0]))
     nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.2])
     turn = turn_side_force(reference.eta, reference.eta_dot, reference.eta_ddot,
                            plant_params(vehicle))
