@@ -17,7 +17,7 @@ import yaml
 from airship_controller.trajectory import make_trajectory
 from airship_model.config import ConfigError
 from airship_model.scenario import Scenario, load_scenario
-from airship_sil.bag import BagError, bag_metadata, read_run
+from airship_sil.bag import BagError, bag_mcap_files, bag_metadata, read_run
 from airship_sil.chunks import MCAP_MAGIC
 from airship_sil.loop import RunLog
 from airship_sil.metrics import metrics_document
@@ -92,11 +92,7 @@ def readable(bag: Path, out: Path, notes: list[str]) -> Path:
     """`bag` itself, or, if it was never closed or is corrupt, the bag recovered from what its
     MCAP file still holds (noted, with how much was found)."""
     bag = Path(bag)
-    if not bag.is_dir():
-        raise BagError(f'{bag}: no such bag directory')
-    files = sorted(bag.glob('*.mcap'))
-    if not files:
-        raise BagError(f'{bag}: not a bag (no .mcap file)')
+    files = bag_mcap_files(bag)
     closed = (bag / 'metadata.yaml').is_file()
     if closed and _ends_with_magic(files[0]):
         return bag

@@ -182,6 +182,17 @@ def bag_metadata(path: Path) -> dict[str, Any]:
         raise BagError(f'{metadata}: unreadable bag metadata ({exc})') from None
 
 
+def bag_mcap_files(path: Path) -> list[Path]:
+    """The .mcap files of the bag directory `path`; BagError when it is no bag."""
+    path = Path(path)
+    if not path.is_dir():
+        raise BagError(f'{path}: no such bag directory')
+    files = sorted(path.glob('*.mcap'))
+    if not files:
+        raise BagError(f'{path}: not a bag (no .mcap file)')
+    return files
+
+
 def mcap_file(path: Path) -> Path:
     """The one MCAP file of the bag directory `path` (BagError otherwise)."""
     files = sorted(Path(path).glob('*.mcap'))

@@ -376,14 +376,21 @@ def replay_bag(args: argparse.Namespace) -> int:
     """Play a bag's /clock and odometry through observer and controller; record a new bag and
     compare its commands with the recorded ones."""
     from airship_sil.analysis import bag_scenario
-    from airship_sil.bag import bag_metadata
+    from airship_sil.bag import bag_mcap_files, bag_metadata
     from airship_sil.graph import Graph, graph_parameters, parameter_file
     from airship_sil.replay import compare_commands
 
     bag = Path(args.bag).resolve()
+    bag_mcap_files(bag)
+    if not (bag / 'metadata.yaml').is_file():
+        raise BagError(f'{bag}: never closed (was its recorder killed?); `airship-sil recover` '
+                       'it, then replay the recovered bag')
     recorded = bag_metadata(bag)
     recorded_kind = recorded.get('controller', 'unknown')
     kind = args.controller or recorded_kind
+    if kind not in CONTROLLERS['both']:
+        raise BagError(f'{bag}: the bag does not say which controller flew it; give --controller '
+                       'smc or usmc')
     out = new_directory(Path(args.out) if args.out else bag.parent / f'replay-{kind}')
     # The parameters the bag was flown with, unless files are given (then: defaults + file).
     flown = recorded.get('parameters', {})
