@@ -260,6 +260,9 @@ class Scenario:
     reference_retiming: ReferenceRetiming = ReferenceRetiming()
 
     def __post_init__(self) -> None:
+        if self.duration_s < self.step_s:
+            raise ValueError(f'duration_s {self.duration_s} s is shorter than one step (step_s '
+                             f'{self.step_s} s)')
         names = [event.name for event in self.disturbances]
         for name in names:
             if names.count(name) > 1 or name == 'initial':
