@@ -346,6 +346,8 @@ def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config
 def analyse_bags(args: argparse.Namespace) -> int:
     """Metrics, figures and report of recorded runs."""
     out = Path(args.out) if args.out else Path(args.bags[0]).resolve().parent / 'analysis'
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f'--out {out}: is a file; give a directory')
     analysis = analyse([Path(bag) for bag in args.bags], out)
     Console().print(summary_table(analysis.document))
     for note in analysis.notes:

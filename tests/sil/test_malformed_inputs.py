@@ -156,3 +156,12 @@ def test_replay_of_what_is_not_a_closed_bag_is_one_line(what: str, tmp_path: Pat
                 'never_closed': 'airship-sil recover', 'no_controller': 'give --controller'}[what]
     assert code == 2 and expected in err and err.count('\n') == 1
     assert not (tmp_path / 'replay').exists()
+
+
+def test_an_analysis_into_a_file_is_refused(tmp_path: Path, capsys) -> None:
+    taken = tmp_path / 'notes.txt'
+    taken.write_text('mine\n')
+    code = main(['analyse', str(tmp_path / 'bag'), '--out', str(taken)])
+    err = capsys.readouterr().err
+    assert code == 2 and 'is a file' in err and err.count('\n') == 1
+    assert taken.read_text() == 'mine\n'
