@@ -195,7 +195,7 @@ def bag_mcap_files(path: Path) -> list[Path]:
 
 def mcap_file(path: Path) -> Path:
     """The one MCAP file of the bag directory `path` (BagError otherwise)."""
-    files = sorted(Path(path).glob('*.mcap'))
+    files = bag_mcap_files(path)
     if len(files) != 1:
         raise BagError(f'{path}: {len(files)} .mcap files; a bag of this graph has one')
     return files[0]

@@ -16,7 +16,7 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
-from airship_sil.bag import RUN_METADATA_KEY, BagError, BagWriter, bag_metadata
+from airship_sil.bag import RUN_METADATA_KEY, BagError, BagWriter, bag_mcap_files, bag_metadata
 
 
 @dataclass
@@ -31,20 +31,15 @@ class Recovery:
         return sum(self.messages.values())
 
 
-def mcap_file(bag: Path) -> Path:
-    """The .mcap file of a bag directory (or the file itself)."""
+def source_file(bag: Path) -> Path:
+    """The .mcap file of a bag directory (its first; or the file itself)."""
     bag = Path(bag)
-    if bag.is_file():
-        return bag
-    files = sorted(bag.glob('*.mcap'))
-    if not files:
-        raise BagError(f'{bag}: no .mcap file to recover')
-    return files[0]
+    return bag if bag.is_file() else bag_mcap_files(bag)[0]
 
 
 def recover(bag: Path, out: Path) -> Recovery:
     """Copy every complete message of `bag` into the new bag `out`."""
-    source = mcap_file(bag)
+    source = source_file(bag)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     pending: list[Message] = []
