@@ -94,6 +94,8 @@ def packaged_or_path(name_or_path: str | Path, package: str, folder: str) -> Pat
     """Resolve a packaged file by name (`folder/NAME.yaml` in `package`) or a user's path."""
     candidate = Path(name_or_path)
     if candidate.suffix in {'.yaml', '.yml'} or candidate.exists():
+        if candidate.is_dir():
+            raise ConfigError(f'{candidate}: a directory, not a {folder[:-1]} file')
         if not candidate.is_file():
             raise ConfigError(f'{candidate}: no such file')
         return candidate

@@ -90,6 +90,7 @@ FLAGS = {
     'unknown_flag': (['--speed', '3'], '--speed'),
     'controller_unknown': (['--controller', 'pid'], '--controller'),
     'scenario_missing': (['--scenario', 'no_such.yaml'], 'no_such.yaml'),
+    'scenario_a_directory': (['--scenario', str(CORPUS)], 'a directory, not a scenario file'),
     'telemetry_with_both': (['--source', 'telemetry'], '--controller'),
 }
 
