@@ -223,8 +223,11 @@ def run_directory(args: argparse.Namespace, scenario: Scenario) -> Path:
 
 
 def new_directory(out: Path) -> Path:
-    """`out`, unless it exists and is not empty (ConfigError: a run never writes over another)."""
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    """`out`, unless it is a file or a directory that is not empty (ConfigError: a run never
+    writes over another)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f'--out {out}: a file, not a directory; give a new directory')
+    if out.exists() and any(out.iterdir()):
         raise ConfigError(f'--out {out}: exists and is not empty; give a new directory')
     return out
 

@@ -112,6 +112,14 @@ def test_an_existing_run_directory_is_refused_and_kept(tmp_path: Path, capsys) -
     assert sorted(p.name for p in out.iterdir()) == ['run.json']
 
 
+def test_a_file_as_the_run_directory_is_refused_and_kept(tmp_path: Path, capsys) -> None:
+    out = tmp_path / 'notes.txt'
+    out.write_text('mine\n')
+    code = main(['run', '--in-process', '--quiet', '--duration', '1', '--out', str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and 'a file, not a directory' in err and err.count('\n') == 1
+    assert out.read_text() == 'mine\n'
+
 
 def test_two_runs_started_at_once_do_not_share_a_directory(tmp_path: Path) -> None:
     """Both find the directory empty; the one that claims it second is refused and writes
