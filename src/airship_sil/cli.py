@@ -222,12 +222,17 @@ def run_directory(args: argparse.Namespace, scenario: Scenario) -> Path:
     return new_directory(Path(args.out) if args.out else default_run_directory(scenario.name))
 
 
+def output_directory(out: Path) -> Path:
+    """`out`, unless it is a file (ConfigError: output goes into a directory)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f'--out {out}: is a file, not a directory; give a directory')
+    return out
+
+
 def new_directory(out: Path) -> Path:
     """`out`, unless it is a file or a directory that is not empty (ConfigError: a run never
     writes over another)."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f'--out {out}: a file, not a directory; give a new directory')
-    if out.exists() and any(out.iterdir()):
+    if output_directory(out).exists() and any(out.iterdir()):
         raise ConfigError(f'--out {out}: exists and is not empty; give a new directory')
     return out
 
@@ -348,9 +353,8 @@ def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config
 
 def analyse_bags(args: argparse.Namespace) -> int:
     """Metrics, figures and report of recorded runs."""
-    out = Path(args.out) if args.out else Path(args.bags[0]).resolve().parent / 'analysis'
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f'--out {out}: is a file; give a directory')
+    out = output_directory(Path(args.out) if args.out
+                           else Path(args.bags[0]).resolve().parent / 'analysis')
     analysis = analyse([Path(bag) for bag in args.bags], out)
     Console().print(summary_table(analysis.document))
     for note in analysis.notes:
