@@ -44,6 +44,6 @@ from airship_model.scenario import load_scenario
 scenario = load_scenario('paper', duration_s=0.01)
 log = run_scenario(scenario, 'usmc')
 run_metrics(log, scenario, scenario.load_vehicle())
-bag = pathlib.Path(tempfile.mkdtemp(prefix='airship-sil-warm-')) / 'bag'
-read_run(write_run_bag(log, bag, {}), {})"
+with tempfile.TemporaryDirectory(prefix='airship-sil-warm-') as scratch:
+    read_run(write_run_bag(log, pathlib.Path(scratch) / 'bag', {}), {})"
 fi

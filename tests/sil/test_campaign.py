@@ -134,10 +134,14 @@ def test_a_killed_campaign_resumed_flies_only_the_missing_runs(
     from distributed import LocalCluster
 
     out = campaign_file.parent / 'killed'
+    # A SIGKILL leaves the local cluster's scratch space behind: it goes to this test's directory.
+    scratch = campaign_file.parent / 'killed-tmp'
+    scratch.mkdir()
     process = subprocess.Popen(
         [sys.executable, '-m', 'airship_sil.cli', 'campaign', str(campaign_file), '--out',
          str(out), '--workers', '1', '--quiet'],
-        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        env=os.environ | {'TMPDIR': str(scratch)})
     try:
         deadline = time.monotonic() + 120
         while len(list((out / 'rows').glob('*.parquet'))) < 3 and process.poll() is None:
