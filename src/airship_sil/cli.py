@@ -50,12 +50,12 @@ if TYPE_CHECKING:                     # the campaign's modules load Dask: only w
 
 
 class Interrupted(Exception):
-    """Ctrl-C or SIGTERM during the graph run of `kind`: the log of the part flown (None if
-    nothing was recorded) and the nodes that had to be killed."""
+    """Ctrl-C or SIGTERM during the graph runs of some controllers: the log of the part each
+    flew (None if nothing was recorded), and the nodes that had to be killed."""
 
-    def __init__(self, kind: str, log: RunLog | None, killed: list[str]) -> None:
-        super().__init__(kind)
-        self.kind, self.log, self.killed = kind, log, killed
+    def __init__(self, logs: dict[str, RunLog | None], killed: list[str]) -> None:
+        super().__init__(', '.join(logs))
+        self.logs, self.killed = logs, killed
 
 
 #: Memory a run needs per step (bytes): one RunLog (109 float64 signals) per controller, and
@@ -140,43 +140,92 @@ def summary_table(metrics: dict) -> Table:
     return table
 
 
-def _run_graph(args: argparse.Namespace, scenario: Scenario, out: Path, kind: str,
-               observer_config: object, controller_config: object, progress: Progress,
-               domain_id: int) -> RunLog:
-    """One graph run for controller `kind`: its processes, bag and signals (read from the bag).
-    Interrupted (Ctrl-C, SIGTERM), the nodes are stopped cleanly and `Interrupted` carries the
-    log of the part flown."""
-    from airship_sil.bag import read_run
-    from airship_sil.graph import Graph, graph_parameters, parameter_file
+class GraphFlight:
+    """One controller's run through the graph: its processes (`graph`), its progress line and
+    its bag, read into the run's log."""
 
-    directory = out / kind
-    directory.mkdir(parents=True, exist_ok=True)
-    bag = directory / 'bag'
-    parameters = parameter_file(directory / 'ros_parameters.yaml', graph_parameters(
-        args.scenario, scenario, observer_config, controller_config, bag, realtime=args.realtime))
-    graph = Graph(directory, parameters, domain_id, compose=args.compose,
-                  stall_timeout_s=args.stall_timeout)
-    task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
+    def __init__(self, args: argparse.Namespace, scenario: Scenario, out: Path, kind: str,
+                 observer_config: object, controller_config: object, progress: Progress,
+                 domain_id: int) -> None:
+        from airship_sil.graph import Graph, graph_parameters, parameter_file
 
-    def report() -> None:
-        status = graph.listener.status('simulator') if graph.listener else {}   # sim and wall s
+        self.kind, self.realtime = kind, args.realtime
+        directory = out / kind
+        directory.mkdir(parents=True, exist_ok=True)
+        self.bag = directory / 'bag'
+        parameters = parameter_file(directory / 'ros_parameters.yaml', graph_parameters(
+            args.scenario, scenario, observer_config, controller_config, self.bag,
+            realtime=args.realtime))
+        self.graph = Graph(directory, parameters, domain_id, compose=args.compose,
+                           stall_timeout_s=args.stall_timeout)
+        self._progress = progress
+        self._task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
+        self._observation_points = make_trajectory(scenario.trajectory).observation_points
+
+    def report(self) -> None:
+        """Show the simulator's sim time and real-time factor."""
+        listener = self.graph.listener
+        status = listener.status('simulator') if listener else {}      # sim and wall s
         if 'sim_time_s' in status:
             t = float(status['sim_time_s'])
             factor = t / max(float(status['wall_time_s']), 1e-9)
-            progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
+            self._progress.update(self._task, completed=t,
+                                  status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
-    trajectory = make_trajectory(scenario.trajectory)
-    try:
-        graph.run(report, timeout_s=args.timeout)
-    except KeyboardInterrupt:
-        raise Interrupted(kind, read_run(bag, trajectory.observation_points) if bag.exists()
-                          else None, graph.killed) from None
-    log = read_run(bag, trajectory.observation_points)
-    simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})   # last status
-    if args.realtime:
-        log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
-                                 if key in simulator}
-    return log
+    def partial_log(self) -> RunLog | None:
+        """The log of the part flown (after an interruption), None if no bag was begun."""
+        from airship_sil.bag import read_run
+
+        return read_run(self.bag, self._observation_points) if self.bag.exists() else None
+
+    def log(self) -> RunLog:
+        """The run's signals, read from its bag (with the real-time figures if real time)."""
+        from airship_sil.bag import read_run
+
+        log = read_run(self.bag, self._observation_points)
+        simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})
+        if self.realtime:                                                  # its last status
+            log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
+                                     if key in simulator}
+        return log
+
+
+def fly_graphs(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config: object,
+               controller_configs: dict[str, object], progress: Progress, domain_id: int,
+               logs: dict[str, RunLog]) -> None:
+    """Fly each controller through the graph into `logs`. Both at once, each graph on a domain
+    of its own (a lockstep graph keeps about one core busy: its hops are serial), unless in
+    real time (they would take each other's deadlines) or on the one `--domain-id` given.
+    Interrupted (Ctrl-C, SIGTERM), the nodes are stopped cleanly and `Interrupted` carries the
+    logs of the parts flown."""
+    from airship_sil.graph import claim_domain, run_graphs
+
+    kinds = list(controller_configs)
+    together = len(kinds) > 1 and not args.realtime and args.domain_id is None
+    with contextlib.ExitStack() as held:
+        domain_ids = [domain_id]
+        for _ in kinds[1:] if together else ():
+            lock = claim_domain(None)
+            held.callback(lock.release)
+            domain_ids.append(lock.domain_id)
+        batches = [kinds] if together else [[kind] for kind in kinds]
+        for batch in batches:
+            if not args.quiet:                         # where to watch it (ROS tools, Foxglove)
+                progress.console.print(', '.join(f'{kind.upper()} on ROS domain {domain_ids[index]}'
+                                                 for index, kind in enumerate(batch)))
+            flights = [GraphFlight(args, scenario, out, kind, observer_config,
+                                   controller_configs[kind], progress, domain_ids[index])
+                       for index, kind in enumerate(batch)]
+            try:
+                run_graphs([flight.graph for flight in flights],
+                           [flight.report for flight in flights], args.timeout)
+            except KeyboardInterrupt:
+                raise Interrupted({flight.kind: flight.partial_log() for flight in flights},
+                                  [name for flight in flights for name in flight.graph.killed]
+                                  ) from None
+            for flight in flights:
+                logs[flight.kind] = flight.log()
+                logs[flight.kind].save(out / f'{flight.kind}.npz')
 
 
 def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> int:
@@ -315,14 +364,16 @@ def run(args: argparse.Namespace) -> int:
 def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
                         logs: dict[str, RunLog]) -> int:
     """Write the metrics of the part flown, say so in one line; exit code 130."""
-    if interrupted.log is not None and len(interrupted.log['t']):
-        logs[interrupted.kind] = interrupted.log
+    for kind, log in interrupted.logs.items():
+        if log is not None and len(log['t']):
+            logs[kind] = log
     flown = ', '.join(f'{kind} {float(log["t"][-1, 0]) + scenario.step_s:.2f} s'
                       for kind, log in logs.items())
     killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
     if logs:
         metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
-        print(f'airship-sil: interrupted during {interrupted.kind.upper()}: bags closed, metrics '
+        during = ' and '.join(kind.upper() for kind in interrupted.logs)
+        print(f'airship-sil: interrupted during {during}: bags closed, metrics '
               f'of the part flown ({flown}) in {metrics}; `airship-sil analyse` makes the '
               f'report{killed}', file=sys.stderr)
     else:
@@ -334,20 +385,19 @@ def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config
         controller_configs: dict[str, object], progress: Progress, domain_id: int,
         logs: dict[str, RunLog]) -> None:
     """Fly each controller (in process or through the graph) into `logs`, saving each log."""
+    if not args.in_process:
+        fly_graphs(args, scenario, out, observer_config, controller_configs, progress,
+                   domain_id, logs)
+        return
     for kind, config in controller_configs.items():
-        if args.in_process:
-            task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
-            clock = time.perf_counter()
+        task = progress.add_task(kind.upper(), total=scenario.duration_s, status='')
+        clock = time.perf_counter()
 
-            def report(t: float, task: int = task, clock: float = clock) -> None:
-                factor = t / max(time.perf_counter() - clock, 1e-9)
-                progress.update(task, completed=t,
-                                status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
+        def report(t: float, task: int = task, clock: float = clock) -> None:
+            factor = t / max(time.perf_counter() - clock, 1e-9)
+            progress.update(task, completed=t, status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
-            logs[kind] = run_closed_loop(scenario, config, observer_config, report)
-        else:
-            logs[kind] = _run_graph(args, scenario, out, kind, observer_config, config,
-                                    progress, domain_id)
+        logs[kind] = run_closed_loop(scenario, config, observer_config, report)
         logs[kind].save(out / f'{kind}.npz')
 
 

@@ -220,6 +220,11 @@ class Graph:
         self.processes: dict[str, NodeProcess] = {}
         #: Processes that did not stop within their grace and were killed.
         self.killed: list[str] = []
+        # The stall watch of `wait`: when it began, the source's last sim time (its text) and
+        # when that last moved, and whether it has moved since the start.
+        self._wait_start = self._advanced = 0.0
+        self._sim_time: str | None = None
+        self._armed = False
 
     def _start(self, name: str, module: str) -> None:
         log_path = self.directory / 'logs' / f'{name}.log'
@@ -236,16 +241,20 @@ class Graph:
     def start(self) -> None:
         """Listen on the domain for DISCOVERY_S (GraphError, exit 2, if nodes of another graph
         are on it), then start the processes."""
-        self.listener = GraphListener(self.domain_id)
-        deadline = time.monotonic() + DISCOVERY_S
-        while time.monotonic() < deadline:
-            self.listener.poll(timeout_s=0.05)
+        start_graphs([self])
+
+    def _refuse_foreign(self) -> None:
+        """GraphError (exit 2) if the listener has found nodes of another graph."""
+        assert self.listener is not None
         foreign = self.listener.graph_nodes()
         if foreign:
             self.listener.close()
             self.listener = None
             raise GraphError(f'ROS domain {self.domain_id}: nodes of another graph are on it '
                              f'({", ".join(foreign)}); give another --domain-id', exit_code=2)
+
+    def _launch(self) -> None:
+        """Start the processes."""
         if self.record:
             self._start('recorder', NODE_MODULES['recorder'])
         if self.telemetry:                         # the vehicle outside takes the simulator's place
@@ -300,98 +309,82 @@ class Graph:
         """Until the clock owner exits (its wall time, s); GraphError if a node dies first, or
         if the source's sim time stands still for `stall_timeout_s` (naming the node waited
         for). In telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
-        global _WAITING
-        _WAITING = True
-        try:
-            return self._wait(progress, timeout_s)
-        finally:
-            _WAITING = False
+        return wait_graphs([self], [progress], timeout_s)[0]
 
-    def _wait(self, progress: Callable[[], None] | None, timeout_s: float | None) -> float:
-        start = time.monotonic()
-        owner = self.processes.get(self.clock_owner) if self.clock_owner else None
+    def _begin_wait(self) -> None:
         # Armed once sim time has moved: the first steps may wait for numba's first compile
         # of a fresh checkout (seconds), which is no stall.
-        sim_time, advanced, armed = None, start, False
-        while True:
-            if STOP_REQUESTED.is_set():            # a safe point to act on Ctrl-C / SIGTERM
-                raise KeyboardInterrupt
-            dead = self.failed()
-            if dead is not None:
+        self._wait_start = self._advanced = time.monotonic()
+        self._sim_time, self._armed = None, False
+
+    def _poll(self, timeout_s: float | None) -> float | None:
+        """One look at the graph (see `wait`): its wall time (s) once the clock owner has
+        exited, else None."""
+        owner = self.processes.get(self.clock_owner) if self.clock_owner else None
+        dead = self.failed()
+        if dead is not None:
+            self.stop(grace_s=1.5)
+            code = dead.popen.returncode
+            if code == 2:                      # it refused its parameters or the domain
+                raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
+            raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
+                             f'stopped; {disk_full_note(self.directory)}the last line of its '
+                             f'log {dead.log_path}: {dead.error_line()}')
+        if self.listener is not None and self.source is not None:
+            self.listener.poll(timeout_s=0.0, callbacks=50)
+            source = self.listener.recent(self.source, 2 * STALL_REPORT_S)
+            waited_s = float(source.get('waiting_s', 0.0))    # its own count, while waiting
+            if source.get('sim_time_s', self._sim_time) != self._sim_time:
+                self._armed = self._sim_time is not None
+                self._sim_time, self._advanced = source['sim_time_s'], time.monotonic()
+            if self._armed and max(waited_s, time.monotonic() - self._advanced) > self.stall_timeout_s:
+                chain = self.waiting_chain()
+                # The loop has nothing left to save, and a node whose reader is gone would
+                # wait for acknowledgements that never come: the loop is killed, the
+                # recorder stopped (it closes the bag).
+                for process in self.processes.values():
+                    if process.name != 'recorder' and process.popen.poll() is None:
+                        process.popen.kill()
+                        process.popen.wait()
                 self.stop(grace_s=1.5)
-                code = dead.popen.returncode
-                if code == 2:                      # it refused its parameters or the domain
-                    raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
-                raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
-                                 f'stopped; {disk_full_note(self.directory)}the last line of its '
-                                 f'log {dead.log_path}: {dead.error_line()}')
-            if self.listener is not None and self.source is not None:
-                self.listener.poll(timeout_s=0.0, callbacks=50)
-                source = self.listener.recent(self.source, 2 * STALL_REPORT_S)
-                waited_s = float(source.get('waiting_s', 0.0))    # its own count, while waiting
-                if source.get('sim_time_s', sim_time) != sim_time:
-                    armed = sim_time is not None
-                    sim_time, advanced = source['sim_time_s'], time.monotonic()
-                if armed and max(waited_s, time.monotonic() - advanced) > self.stall_timeout_s:
-                    chain = self.waiting_chain()
-                    # The loop has nothing left to save, and a node whose reader is gone would
-                    # wait for acknowledgements that never come: the loop is killed, the
-                    # recorder stopped (it closes the bag).
-                    for process in self.processes.values():
-                        if process.name != 'recorder' and process.popen.poll() is None:
-                            process.popen.kill()
-                            process.popen.wait()
-                    self.stop(grace_s=1.5)
-                    raise GraphError(f'the graph stalled at {sim_time} s of sim time: no step for '
-                                     f'{self.stall_timeout_s:g} s; waiting for: '
-                                     f'{" <- ".join(reversed(chain))}; the graph was stopped')
-            if owner is not None and owner.popen.poll() == 0:
-                return time.monotonic() - start
-            if owner is None and timeout_s is not None and time.monotonic() - start > timeout_s:
-                return time.monotonic() - start
-            if timeout_s is not None and time.monotonic() - start > timeout_s:
-                self.stop(grace_s=1.5)
-                raise GraphError(f'the graph did not finish within {timeout_s:.0f} s (--timeout); '
-                                 f'the last line of the {owner.name} log: {owner.error_line()}')
-            if progress is not None:
-                progress()
-            time.sleep(0.05)
+                raise GraphError(f'the graph stalled at {self._sim_time} s of sim time: no step '
+                                 f'for {self.stall_timeout_s:g} s; waiting for: '
+                                 f'{" <- ".join(reversed(chain))}; the graph was stopped')
+        waited = time.monotonic() - self._wait_start
+        if owner is not None and owner.popen.poll() == 0:
+            return waited
+        if owner is None and timeout_s is not None and waited > timeout_s:
+            return waited
+        if timeout_s is not None and waited > timeout_s:
+            self.stop(grace_s=1.5)
+            raise GraphError(f'the graph did not finish within {timeout_s:.0f} s (--timeout); '
+                             f'the last line of the {owner.name} log: {owner.error_line()}')
+        return None
 
     def run(self, progress: Callable[[], None] | None = None, timeout_s: float | None = None
             ) -> float:
         """Start, wait (see `wait`), finish; whatever happens, no process is left running."""
-        try:
-            self.start()
-            try:
-                wall_time_s = self.wait(progress, timeout_s)
-            except KeyboardInterrupt:            # Ctrl-C, SIGTERM: all at once (the recorder
-                self.killed += self._signal(     # writes until 0.3 s of silence), bag closed
-                    list(self.processes.values()), INTERRUPT_GRACE_S)
-                raise
-            self.finish()
-            return wall_time_s
-        finally:
-            self.stop()
+        return run_graphs([self], [progress], timeout_s)[0]
 
     def finish(self) -> None:
         """After the last step: stop the loop, then the recorder (it writes what it has left
         and closes the bag); a process that has not stopped within its grace is killed and
         named in `killed`."""
         loop = [p for name, p in self.processes.items() if name != 'recorder']
-        self.killed += self._signal(loop, grace_s=15.0)   # they wait for the recorder's acks
+        self.killed += names(self._signal(loop, grace_s=15.0))   # they wait for the acks
         if 'recorder' in self.processes:
-            self.killed += self._signal([self.processes['recorder']], grace_s=20.0)
+            self.killed += names(self._signal([self.processes['recorder']], grace_s=20.0))
 
     def stop(self, grace_s: float = 1.5) -> None:
         """Stop every process still running: SIGINT, then SIGKILL after `grace_s`."""
-        self.killed += self._signal(list(self.processes.values()), grace_s)
+        self.killed += names(self._signal(list(self.processes.values()), grace_s))
         if self.listener is not None:
             self.listener.close()
             self.listener = None
 
     @staticmethod
-    def _signal(processes: list[NodeProcess], grace_s: float) -> list[str]:
-        """SIGINT, then SIGKILL after `grace_s` (s); the names of the processes killed."""
+    def _signal(processes: list[NodeProcess], grace_s: float) -> list[NodeProcess]:
+        """SIGINT, then SIGKILL after `grace_s` (s); the processes killed."""
         running = [p for p in processes if p.popen.poll() is None]
         for process in running:
             process.popen.send_signal(signal.SIGINT)
@@ -403,8 +396,81 @@ class Graph:
             except subprocess.TimeoutExpired:
                 process.popen.kill()
                 process.popen.wait()
-                killed.append(process.name)
+                killed.append(process)
         return killed
+
+
+def names(processes: list[NodeProcess]) -> list[str]:
+    """The names of `processes`."""
+    return [process.name for process in processes]
+
+
+def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
+                timeout_s: float | None, on_done: Callable[[Graph], None] | None = None
+                ) -> list[float]:
+    """`Graph.wait` for several graphs at once (each its own domain): their wall times (s).
+    `on_done` is called on each as it finishes; an error in one raises at once (the caller
+    stops the others)."""
+    global _WAITING
+    _WAITING = True
+    try:
+        for graph in graphs:
+            graph._begin_wait()
+        walls: dict[int, float] = {}
+        while len(walls) < len(graphs):
+            if STOP_REQUESTED.is_set():            # a safe point to act on Ctrl-C / SIGTERM
+                raise KeyboardInterrupt
+            for index, (graph, report) in enumerate(zip(graphs, progress)):
+                if index in walls:
+                    continue
+                wall_time_s = graph._poll(timeout_s)
+                if wall_time_s is not None:
+                    walls[index] = wall_time_s
+                    if on_done is not None:
+                        on_done(graph)
+                elif report is not None:
+                    report()
+            if len(walls) < len(graphs):
+                time.sleep(0.05)
+        return [walls[index] for index in range(len(graphs))]
+    finally:
+        _WAITING = False
+
+
+def start_graphs(graphs: list[Graph]) -> None:
+    """`Graph.start` for several graphs at once: they listen on their domains together."""
+    for graph in graphs:
+        graph.listener = GraphListener(graph.domain_id)
+    deadline = time.monotonic() + DISCOVERY_S
+    while time.monotonic() < deadline:
+        for graph in graphs:
+            assert graph.listener is not None
+            graph.listener.poll(timeout_s=0.05 / len(graphs))
+    for graph in graphs:
+        graph._refuse_foreign()
+    for graph in graphs:
+        graph._launch()
+
+
+def run_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
+               timeout_s: float | None) -> list[float]:
+    """Start the graphs, wait for them all, finish each as it ends (`Graph.run` for several at
+    once); whatever happens, no process of any is left running."""
+    try:
+        start_graphs(graphs)
+        try:
+            return wait_graphs(graphs, progress, timeout_s, on_done=Graph.finish)
+        except KeyboardInterrupt:                # Ctrl-C, SIGTERM: all at once (the recorder
+            killed = Graph._signal(   # writes until 0.3 s of silence), bags closed
+                [process for graph in graphs for process in graph.processes.values()],
+                INTERRUPT_GRACE_S)
+            for graph in graphs:
+                graph.killed += names([process for process in killed
+                                       if process in graph.processes.values()])
+            raise
+    finally:
+        for graph in graphs:
+            graph.stop()
 
 
 class GraphListener:

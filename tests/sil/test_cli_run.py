@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
 import subprocess
 import sys
@@ -83,6 +84,38 @@ def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path,
     assert set(in_process) - timing <= set(run)
     for key in set(in_process) - timing:
         assert _close(run[key], in_process[key]), key
+
+
+def _flight_interval(log: Path) -> tuple[float, float]:
+    """When the simulator's clock started and when it finished (s since the epoch), from the
+    stamps of its log."""
+    stamps = {}
+    for line in log.read_text().splitlines():
+        for event in ('clock starts', 'done:'):
+            if event in line:
+                stamps[event] = float(re.search(r'\[(\d+\.\d+)\]', line).group(1))
+    return stamps['clock starts'], stamps['done:']
+
+
+def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path: Path) -> None:
+    out = tmp_path / 'both'
+    # Long enough to outlast the 1-3 s by which one graph's start barrier may trail the other's.
+    result = airship_sil('run', '--duration', '8', '--out', str(out), '--timeout', '300',
+                         timeout_s=400)
+    assert result.returncode == 0, result.stderr
+    domains = re.findall(r'(SMC|USMC) on ROS domain (\d+)', result.stderr)
+    assert {kind for kind, _ in domains} == {'SMC', 'USMC'}, result.stderr
+    assert len({domain for _, domain in domains}) == 2
+    smc, usmc = (_flight_interval(out / kind / 'logs' / 'simulator.log') for kind in ('smc', 'usmc'))
+    assert smc[0] < usmc[1] and usmc[0] < smc[1]                 # the two flights overlap
+    scenario = load_scenario('paper', duration_s=8.0)
+    metrics = read_strict_json(out / 'metrics.json')['controllers']
+    for kind in ('smc', 'usmc'):                   # as each flies alone: the in-process loop's
+        in_process = strict_json(metrics_document(
+            scenario, {kind: run_scenario(scenario, kind)}, scenario.load_vehicle()))['controllers'][kind]
+        assert metrics[kind]['steps'] == 4000
+        for key in ('whole_run', 'chattering', 'windows'):
+            assert _close(metrics[kind][key], in_process[key]), (kind, key)
 
 
 def _close(a: object, b: object) -> bool:
