@@ -9,9 +9,20 @@ import time
 import pytest
 from rosbags.rosbag2 import Reader
 
+from airship_controller.smc import load_controller_config
+from airship_estimator.ukf import load_observer_config
+from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_sil import graph as graph_module
-from airship_sil.graph import GraphError, GraphListener, disk_full_note
+from airship_sil.graph import (
+    Graph,
+    GraphError,
+    GraphListener,
+    disk_full_note,
+    graph_parameters,
+    parameter_file,
+    run_graphs,
+)
 from airship_sil.recover import recover
 
 STEP_NS = 2_000_000
@@ -85,3 +96,28 @@ def test_a_node_that_died_on_a_full_disk_is_said_to_have(tmp_path, monkeypatch) 
     assert disk_full_note(tmp_path) == f'the disk of {tmp_path} is full; '
     monkeypatch.setattr(graph_module.shutil, 'disk_usage', usage(graph_module.DISK_FULL_BYTES))
     assert disk_full_note(tmp_path) == ''
+
+
+def test_a_node_that_fails_in_one_of_two_graphs_at_once_stops_both(tmp_path, domain_ids) -> None:
+    graphs = []
+    for name in ('refused', 'sound'):
+        directory = tmp_path / name
+        directory.mkdir()
+        scenario = load_scenario('paper', duration_s=30.0)
+        parameters = graph_parameters('paper', scenario, load_observer_config(),
+                                      load_controller_config(kind='usmc'), directory / 'bag')
+        if name == 'refused':
+            parameters['controller']['kind'] = 'pid'               # not a controller it knows
+        graphs.append(Graph(directory, parameter_file(directory / 'ros_parameters.yaml',
+                                                      parameters), domain_ids()))
+    try:
+        with pytest.raises(GraphError, match='node controller: ') as error:
+            run_graphs(graphs, [None, None], timeout_s=120)
+        assert error.value.exit_code == 2
+        for graph in graphs:                                   # nothing of either is left
+            assert graph.processes and all(process.popen.poll() is not None
+                                           for process in graph.processes.values())
+        assert graphs[1].listener is None
+    finally:
+        for graph in graphs:
+            graph.stop()
