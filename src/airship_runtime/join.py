@@ -116,7 +116,7 @@ class Joiner:
                 for older in [s for s in self._pending if s < stamp]:
                     del self._pending[older]
                     self.overtaken += 1
-            for name, held in self._held.items():
+            for held in self._held.values():
                 if not self.newest_wins:
                     for old in [s for s in held if self.last_stamp is not None and s <= self.last_stamp]:
                         del held[old]

@@ -187,7 +187,7 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
     observation = {}
     for name, t_point in log.observation_points.items():
         if t_point < duration:
-            k = min(int(round(t_point / scenario.step_s)), steps - 1)
+            k = min(round(t_point / scenario.step_s), steps - 1)
             observation[name] = {'t_s': float(t_point),
                                  'horizontal_error_m': float(errors['horizontal'][k]),
                                  'vertical_error_m': float(abs(errors['vertical'][k]))}

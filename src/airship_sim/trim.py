@@ -57,7 +57,7 @@ def level_flight_trim(params: np.void, speed_m_s: float) -> Trim:
         nu_dot = model.dynamics(x[:6], x[6:12], x[12:], params, np.zeros(6))
         return nu_dot[[0, 2, 4]]
 
-    solution, info, converged, message = fsolve(residual, np.array([1.0, 0.0, 0.0]),
+    solution, _, converged, message = fsolve(residual, np.array([1.0, 0.0, 0.0]),
                                                 full_output=True, xtol=1e-12)
     trim = Trim(speed_m_s, float(solution[2]), float(solution[0]), float(solution[1]))
     limits_ok = (params['u_min'][0] <= trim.thrust_N <= params['u_max'][0]

@@ -7,7 +7,7 @@ import signal
 import time
 
 import pytest
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
@@ -78,8 +78,8 @@ def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, t
         listener.close()
     with pytest.raises(GraphError, match='node recorder exited'):
         graph.wait(timeout_s=60)
-    with pytest.raises(Exception):
-        Reader(graph.directory / 'bag').open()         # no summary: rosbags refuses it
+    with pytest.raises((ReaderError, FileNotFoundError)):   # no summary, or no metadata.yaml
+        Reader(graph.directory / 'bag').open()         # yet: rosbags refuses it either way
     recovery = recover(graph.directory / 'bag', tmp_path / 'recovered')
     loop_messages = recovery.total - recovery.messages[contract.DIAGNOSTICS.resolved()]
     assert loop_messages >= 0.99 * published_steps * LOOP_TOPICS, (loop_messages, published_steps)

@@ -229,7 +229,7 @@ def envelope_edges(campaign: Campaign, table: pa.Table, held: np.ndarray) -> dic
         for i, label in enumerate(per.labels):
             edge = None
             for j, value in enumerate(share[i]):
-                if not value == 1.0:          # a cell that fails, or has no run, ends the edge
+                if value != 1.0:              # a cell that fails, or has no run, ends the edge
                     break
                 edge = along.values[j]
             edges[kind][label] = edge
