@@ -371,24 +371,34 @@ class Graph:
         and closes the bag); a process that has not stopped within its grace is killed and
         named in `killed`."""
         loop = [p for name, p in self.processes.items() if name != 'recorder']
-        self.killed += names(self._signal(loop, grace_s=15.0))   # they wait for the acks
+        self.killed += self._signal(loop, grace_s=15.0)   # they wait for the recorder's acks
         if 'recorder' in self.processes:
-            self.killed += names(self._signal([self.processes['recorder']], grace_s=20.0))
+            self.killed += self._signal([self.processes['recorder']], grace_s=20.0)
 
     def stop(self, grace_s: float = 1.5) -> None:
         """Stop every process still running: SIGINT, then SIGKILL after `grace_s`."""
-        self.killed += names(self._signal(list(self.processes.values()), grace_s))
+        self.killed += self._signal(list(self.processes.values()), grace_s)
         if self.listener is not None:
             self.listener.close()
             self.listener = None
 
     @staticmethod
-    def _signal(processes: list[NodeProcess], grace_s: float) -> list[NodeProcess]:
-        """SIGINT, then SIGKILL after `grace_s` (s); the processes killed."""
+    def _signal(processes: list[NodeProcess], grace_s: float) -> list[str]:
+        """SIGINT, then SIGKILL after `grace_s` (s); the names of the processes killed."""
+        return Graph._reap(Graph._interrupt(processes), time.monotonic() + grace_s)
+
+    @staticmethod
+    def _interrupt(processes: list[NodeProcess]) -> list[NodeProcess]:
+        """SIGINT to those of `processes` still running; those."""
         running = [p for p in processes if p.popen.poll() is None]
         for process in running:
             process.popen.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + grace_s
+        return running
+
+    @staticmethod
+    def _reap(running: list[NodeProcess], deadline: float) -> list[str]:
+        """Wait for `running` until `deadline` (monotonic s), then SIGKILL the rest; the
+        names of those killed."""
         killed = []
         for process in running:
             try:
@@ -396,13 +406,8 @@ class Graph:
             except subprocess.TimeoutExpired:
                 process.popen.kill()
                 process.popen.wait()
-                killed.append(process)
+                killed.append(process.name)
         return killed
-
-
-def names(processes: list[NodeProcess]) -> list[str]:
-    """The names of `processes`."""
-    return [process.name for process in processes]
 
 
 def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
@@ -461,12 +466,11 @@ def run_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
         try:
             return wait_graphs(graphs, progress, timeout_s, on_done=Graph.finish)
         except KeyboardInterrupt:                # Ctrl-C, SIGTERM: all at once (the recorder
-            killed = Graph._signal(   # writes until 0.3 s of silence), bags closed
-                [process for graph in graphs for process in graph.processes.values()],
-                INTERRUPT_GRACE_S)
-            for graph in graphs:
-                graph.killed += names([process for process in killed
-                                       if process in graph.processes.values()])
+            running = [Graph._interrupt(list(graph.processes.values()))   # writes until 0.3 s
+                       for graph in graphs]                                # of silence): bags
+            deadline = time.monotonic() + INTERRUPT_GRACE_S                # closed
+            for graph, processes in zip(graphs, running):
+                graph.killed += Graph._reap(processes, deadline)
             raise
     finally:
         for graph in graphs:
