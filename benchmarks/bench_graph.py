@@ -1,6 +1,7 @@
 """Lockstep steps per second of the node graph, against the null ring (the same runtime and
 topology with identity steps), all measured in one run; then the real-time mode over 60 s, four
-processes and the recorder.
+processes and the recorder. Everything twice: at the runner's real-time priority (SCHED_FIFO)
+and with the default scheduler.
 
 Figures go to benchmarks/results/graph.json. `python benchmarks/bench_graph.py [--steps N]`.
 """
@@ -21,15 +22,21 @@ from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
 from airship_model.scenario import load_scenario
 from airship_sil.bag import read_run
-from airship_sil.graph import Graph, graph_environment, graph_parameters, parameter_file
+from airship_sil.graph import (
+    RT_PRIORITY,
+    Graph,
+    graph_environment,
+    graph_parameters,
+    parameter_file,
+)
 
 RING = Path(__file__).with_name('null_ring.py')
 DOMAIN_BASE = 180 + os.getpid() % 10 * 4
 
 
-def ring_steps_per_s(steps: int, composed: bool, domain_id: int) -> float:
+def ring_steps_per_s(steps: int, composed: bool, domain_id: int, rt_priority: int) -> float:
     """Steps per second of the null ring (four processes, or one)."""
-    environment = graph_environment(domain_id)
+    environment = graph_environment(domain_id, rt_priority)
     roles = ['composed'] if composed else ['observer', 'controller', 'trajectory_generator', 'simulator']
     processes = {role: subprocess.Popen([sys.executable, str(RING), role, str(steps)], env=environment,
                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -44,7 +51,7 @@ def ring_steps_per_s(steps: int, composed: bool, domain_id: int) -> float:
 
 
 def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realtime: bool,
-              domain_id: int) -> tuple[float, Path]:
+              domain_id: int, rt_priority: int) -> tuple[float, Path]:
     """Steps per second of the paper scenario's first `steps` steps through the real graph."""
     scenario = load_scenario('paper', duration_s=steps * 0.002)
     parameters = graph_parameters('paper', scenario, load_observer_config(),
@@ -52,11 +59,37 @@ def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realt
                                   realtime=realtime, record=record)
     directory.mkdir(parents=True)
     graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
-                  domain_id, compose=compose, record=record)
+                  domain_id, compose=compose, record=record, rt_priority=rt_priority)
     graph.run(timeout_s=900)
     log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
     seconds = float(re.search(r'done: \d+ steps in ([\d.]+) s', log).group(1))
     return steps / seconds, directory / 'bag'
+
+
+def measure(root: Path, steps: int, domain: int, rt_priority: int,
+            rates: dict[str, float]) -> None:
+    """One measurement of each lockstep setup into `rates` (steps/s) at `rt_priority`."""
+    rates['null_ring_multi_process'] = ring_steps_per_s(steps, False, domain, rt_priority)
+    rates['null_ring_composed'] = ring_steps_per_s(steps, True, domain, rt_priority)
+    for name, compose, record in (('graph_multi_process', False, False),
+                                  ('graph_composed', True, False),
+                                  ('graph_multi_process_recorded', False, True),
+                                  ('graph_composed_recorded', True, True)):
+        rates[name], _ = graph_run(root / f'{name}-{rt_priority}', steps, compose=compose,
+                                   record=record, realtime=False, domain_id=domain,
+                                   rt_priority=rt_priority)
+
+
+def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int) -> dict[str, object]:
+    """Missed deadlines and command latency of `realtime_s` in real time, 4 processes, recorded."""
+    _, bag = graph_run(root / f'realtime-{rt_priority}', round(realtime_s / 0.002), compose=False,
+                       record=True, realtime=True, domain_id=domain, rt_priority=rt_priority)
+    status = read_run(bag, {}).extra['diagnostics'].get('/airship/simulator', {})
+    steps = int(status['step'])
+    return {'duration_s': realtime_s, 'steps': steps,
+            'missed_deadline_fraction': int(status['missed_deadlines']) / steps,
+            'command_latency_ms': {key: float(status[f'latency_{key}_ms']) for key in ('p50', 'p99', 'max')},
+            'wall_time_s': float(status['wall_time_s'])}
 
 
 def main() -> None:
@@ -65,36 +98,24 @@ def main() -> None:
     parser.add_argument('--realtime-s', type=float, default=60.0, help='length of the real-time run')
     args = parser.parse_args()
     root = Path(tempfile.mkdtemp(prefix='bench-graph-'))
-    ids = iter(range(DOMAIN_BASE, DOMAIN_BASE + 4))
-    domain = next(ids)
-    figures: dict[str, object] = {'steps': args.steps, 'lockstep_steps_per_s': {}}
-    rates = figures['lockstep_steps_per_s']
-    rates['null_ring_multi_process'] = ring_steps_per_s(args.steps, False, domain)
-    rates['null_ring_composed'] = ring_steps_per_s(args.steps, True, domain)
-    for name, compose, record in (('graph_multi_process', False, False),
-                                  ('graph_composed', True, False),
-                                  ('graph_multi_process_recorded', False, True),
-                                  ('graph_composed_recorded', True, True)):
-        rates[name], _ = graph_run(root / name, args.steps, compose=compose, record=record,
-                                   realtime=False, domain_id=domain)
-    figures['multi_process_over_null_ring'] = rates['graph_multi_process'] / rates['null_ring_multi_process']
-    figures['real_time_factor'] = {name: rate * 0.002 for name, rate in rates.items()}
-    figures['targets'] = {  # issue 8
+    domain = DOMAIN_BASE
+    schedulers = {f'SCHED_FIFO {RT_PRIORITY}': RT_PRIORITY, 'SCHED_OTHER': 0}
+    figures: dict[str, object] = {'steps': args.steps, 'schedulers': {}}
+    for label, rt_priority in schedulers.items():          # the runner's default first
+        rates: dict[str, float] = {}
+        measure(root, args.steps, domain, rt_priority, rates)
+        figures['schedulers'][label] = {
+            'lockstep_steps_per_s': rates,
+            'multi_process_over_null_ring': rates['graph_multi_process'] / rates['null_ring_multi_process'],
+            'real_time_factor': {name: rate * 0.002 for name, rate in rates.items()},
+            'realtime': realtime_figures(root, args.realtime_s, domain, rt_priority)}
+    fifo, other = (figures['schedulers'][label]['lockstep_steps_per_s'] for label in schedulers)
+    figures['fifo_over_other'] = {name: fifo[name] / other[name] for name in fifo}
+    figures['targets'] = {  # issue 8, at the runner's default
         'multi_process_over_null_ring': '>= 0.70',
         'real_time_factor': {'graph_multi_process': '>= 2.0', 'graph_multi_process_recorded': '>= 1.5',
                              'graph_composed_recorded': '>= 5.0'},
         'realtime': {'missed_deadline_fraction': '<= 0.01', 'command_latency_ms': {'p50': '<= 1', 'p99': '<= 5'}}}
-    _, bag = graph_run(root / 'realtime', round(args.realtime_s / 0.002), compose=False, record=True,
-                       realtime=True, domain_id=domain)
-    log = read_run(bag, {})
-    status = log.extra['diagnostics'].get('/airship/simulator', {})
-    steps = int(status['step'])
-    figures['realtime'] = {
-        'duration_s': args.realtime_s, 'steps': steps,
-        'missed_deadline_fraction': int(status['missed_deadlines']) / steps,
-        'command_latency_ms': {key: float(status[f'latency_{key}_ms']) for key in ('p50', 'p99', 'max')},
-        'wall_time_s': float(status['wall_time_s']),
-    }
     write_results('graph', figures)
 
 

@@ -29,3 +29,18 @@ def domain_ids() -> Callable[[], int]:
     process id so that two sessions on one machine do not meet."""
     ids = itertools.count(100 + (os.getpid() % 15) * 8)
     return lambda: next(ids)
+
+
+@pytest.fixture(scope='session')
+def expected_scheduling() -> str:
+    """What a graph's node reports as its scheduler: SCHED_FIFO at the runner's priority where
+    this machine grants it (a child process tries), else SCHED_OTHER."""
+    import subprocess
+    import sys
+
+    from airship_sil.graph import RT_PRIORITY
+
+    probe = f'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param({RT_PRIORITY}))'
+    child = subprocess.run([sys.executable, '-c', probe], check=False, capture_output=True, timeout=60)
+    granted = child.returncode == 0
+    return f'SCHED_FIFO {RT_PRIORITY}' if granted else 'SCHED_OTHER'

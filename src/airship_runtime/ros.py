@@ -28,6 +28,7 @@ from rclpy.task import Future
 
 from airship_msgs import contract, convert
 from airship_runtime.join import STALL_REPORT_S, Joiner
+from airship_runtime.scheduling import request_rt_priority, scheduling
 from airship_runtime.step import ConfigError, Step, exit_process, message_kind
 from airship_runtime.topology import SOURCES, Topology, topology
 
@@ -361,7 +362,7 @@ class NodeRuntime(Node):
             'step': self.steps, 'sim_time_s': f'{(self.joiner.last_stamp or 0) / 1e9:.3f}',
             'wall_time_s': f'{time.monotonic() - self._started_at:.3f}',
             'stale_inputs': self.joiner.overtaken, 'safe_command': self.safe,
-            **self.step_function.status()}
+            'scheduling': scheduling(), **self.step_function.status()}
         if self.realtime:
             latencies = np.array(self.latencies_s or [np.nan]) * 1e3
             values.update(missed_deadlines=self.missed_deadlines,
@@ -398,13 +399,18 @@ def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
 
 
 def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) -> NoReturn:
-    """The life of a node process: initialise rclpy, build the nodes and spin them on one
-    EventsExecutor until SIGINT, SIGTERM or a node's `finished` future (exit code 0).
-    Configuration errors are one line on stderr and exit code 2."""
+    """The life of a node process: the scheduler asked for (`request_rt_priority`), initialise
+    rclpy, build the nodes and spin them on one EventsExecutor until SIGINT, SIGTERM or a node's
+    `finished` future (exit code 0). Configuration errors are one line on stderr and exit code 2."""
     exit_process(_run(build, args))
 
 
 def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None) -> int:
+    try:
+        refused = request_rt_priority()
+    except ConfigError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
     rclpy.init(args=list(args) if args is not None else None,
                signal_handler_options=SignalHandlerOptions.NO)
     stop = Future()
@@ -418,6 +424,8 @@ def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None) -> int
     nodes: list[Node] = []
     try:
         nodes = list(build())
+        if refused:
+            nodes[0].get_logger().warning(refused)
         executor = EventsExecutor()
         for node in nodes:
             finished = getattr(node, 'finished', None)

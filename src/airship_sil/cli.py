@@ -32,7 +32,13 @@ from airship_msgs import contract
 from airship_runtime.step import exit_process
 from airship_sil.analysis import analyse, write_analysis
 from airship_sil.bag import BagError
-from airship_sil.graph import DOMAIN_ID_RANGE, STALL_TIMEOUT_S, GraphError, on_stop_signal
+from airship_sil.graph import (
+    DOMAIN_ID_RANGE,
+    RT_PRIORITY,
+    STALL_TIMEOUT_S,
+    GraphError,
+    on_stop_signal,
+)
 from airship_sil.loop import RunLog, run_closed_loop
 from airship_sil.metrics import metrics_document
 from airship_sil.rundir import (
@@ -157,7 +163,7 @@ class GraphFlight:
             args.scenario, scenario, observer_config, controller_config, self.bag,
             realtime=args.realtime))
         self.graph = Graph(directory, parameters, domain_id, compose=args.compose,
-                           stall_timeout_s=args.stall_timeout)
+                           stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority)
         self._progress = progress
         self._task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
         self._observation_points = make_trajectory(scenario.trajectory).observation_points
@@ -187,6 +193,11 @@ class GraphFlight:
         if self.realtime:                                                  # its last status
             log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
                                      if key in simulator}
+        refused = sorted(node.rsplit('/', 1)[-1] for node, status in log.extra['diagnostics'].items()
+                         if status.get('scheduling') == 'SCHED_OTHER')
+        if self.graph.rt_priority and refused:
+            print(f'note: {", ".join(refused)} ran without real-time priority, refused (the '
+                  f'reason is in {self.graph.directory / "logs"})', file=sys.stderr)
         return log
 
 
@@ -249,7 +260,7 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
                                          f'controller_{kind}': controller_config}, sys.argv)
         directory.mkdir(parents=True)
         graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
-                      domain_id, telemetry=True)
+                      domain_id, telemetry=True, rt_priority=args.rt_priority)
         print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
               f'{args.odometry_qos}), commanding on {contract.ACTUATORS.resolved()}; Ctrl-C stops',
               file=sys.stderr)
@@ -462,7 +473,8 @@ def replay_bag(args: argparse.Namespace) -> int:
                                   out / 'bag', replay=bag)
     with domain(args) as domain_id:
         graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
-                      replay=True, stall_timeout_s=args.stall_timeout)
+                      replay=True, stall_timeout_s=args.stall_timeout,
+                      rt_priority=args.rt_priority)
         graph.run(timeout_s=args.timeout)
     comparison = compare_commands(bag, out / 'bag')
     (out / 'replay.json').write_text(json.dumps(
@@ -652,6 +664,9 @@ def integer(what: str, low: int, high: int) -> Callable[[str], int]:
 
 seed = integer('seed', 0, SEED_LIMIT - 1)
 domain_id = integer('domain id', *DOMAIN_ID_RANGE)
+rt_priority = integer('priority', 0, 99)
+RT_PRIORITY_HELP = (f'SCHED_FIFO priority of the graph\'s processes, 0: the default scheduler '
+                    f'(default {RT_PRIORITY}; without the right to it, the default scheduler)')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -678,6 +693,8 @@ def build_parser() -> argparse.ArgumentParser:
                              default='sensor_data', help='telemetry: QoS of the odometry input')
     closed_loop.add_argument('--watchdog-timeout', type=seconds(60), default=0.5,
                              help='telemetry: safe command after this long without odometry, s')
+    closed_loop.add_argument('--rt-priority', type=rt_priority, default=RT_PRIORITY,
+                             help=RT_PRIORITY_HELP)
     closed_loop.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
                         help='stop the graph when sim time stands still this long, s '
                              f'(default {STALL_TIMEOUT_S:g})')
@@ -703,6 +720,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help='controller to replay through (default: the recorded one)')
     replay.add_argument('--out', help='output directory (default: next to the bag)')
     replay.add_argument('--domain-id', type=domain_id, help='ROS domain id (default: from the process id)')
+    replay.add_argument('--rt-priority', type=rt_priority, default=RT_PRIORITY, help=RT_PRIORITY_HELP)
     replay.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
                         help='stop the graph when sim time stands still this long, s '
                              f'(default {STALL_TIMEOUT_S:g})')

@@ -27,6 +27,7 @@ import yaml
 
 from airship_msgs import contract
 from airship_runtime.join import STALL_REPORT_S
+from airship_runtime.scheduling import RT_PRIORITY_ENV
 
 #: Node name -> module run with `python -m`.
 NODE_MODULES = {
@@ -58,6 +59,11 @@ FASTDDS_PROFILES = Path(__file__).resolve().parents[1] / 'airship_runtime' / 'fa
 #: a busy graph is found within 1-2.5 s). What it misses, the start barrier catches: it wants
 #: exactly the writers that the topology declares.
 DISCOVERY_S = 2.0
+#: The SCHED_FIFO priority of the graph's processes (0: the default scheduler). Low among
+#: real-time priorities: the kernel's own threads keep theirs. On 2 cores it makes the lockstep
+#: graph 1.3-1.5x as fast and takes the real-time loop's command latency p99 from 3.6 to 1.1-1.5
+#: ms (README, Speed); the kernel keeps 5 % of each core for the other processes.
+RT_PRIORITY = 10
 #: Default of the stall watchdog: the source's sim time has not advanced for this long (s).
 STALL_TIMEOUT_S = 5.0
 #: Domain ids the runner picks from when none is given (tests use 100-219).
@@ -184,12 +190,14 @@ class GraphResult:
     logs: dict[str, Path] = field(default_factory=dict)
 
 
-def graph_environment(domain_id: int) -> dict[str, str]:
-    """The environment of every process: own domain id, discovery on localhost only."""
+def graph_environment(domain_id: int, rt_priority: int = RT_PRIORITY) -> dict[str, str]:
+    """The environment of every process: own domain id, discovery on localhost only, and the
+    real-time priority each node asks for (0: the default scheduler)."""
     environment = dict(os.environ)
     environment.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                        PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0',
-                       FASTRTPS_DEFAULT_PROFILES_FILE=str(FASTDDS_PROFILES))
+                       FASTRTPS_DEFAULT_PROFILES_FILE=str(FASTDDS_PROFILES),
+                       **{RT_PRIORITY_ENV: str(rt_priority)})
     return environment
 
 
@@ -206,7 +214,8 @@ class Graph:
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
                  compose: bool = False, record: bool = True, telemetry: bool = False,
-                 replay: bool = False, stall_timeout_s: float = STALL_TIMEOUT_S) -> None:
+                 replay: bool = False, stall_timeout_s: float = STALL_TIMEOUT_S,
+                 rt_priority: int = RT_PRIORITY) -> None:
         self.stall_timeout_s = stall_timeout_s
         self.listener: GraphListener | None = None
         self.directory = directory
@@ -216,7 +225,8 @@ class Graph:
         self.record = record
         self.telemetry = telemetry
         self.replay = replay
-        self.environment = graph_environment(domain_id)
+        self.rt_priority = rt_priority
+        self.environment = graph_environment(domain_id, rt_priority)
         self.processes: dict[str, NodeProcess] = {}
         #: Processes that did not stop within their grace and were killed.
         self.killed: list[str] = []

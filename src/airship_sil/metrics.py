@@ -213,7 +213,17 @@ def run_metrics(log: RunLog, scenario: Scenario, vehicle: Vehicle) -> dict[str, 
         # missed deadlines, latency (ms).
         **{key: log.extra[key] for key in ('missing_steps', 'rejected_odometry', 'realtime')
            if key in log.extra},
+        **node_scheduling(log),
     }
+
+
+def node_scheduling(log: RunLog) -> dict[str, dict[str, str]]:
+    """From bags only: {'scheduling': {node: 'SCHED_FIFO <priority>' or 'SCHED_OTHER'}}, as
+    each node's last diagnostics said; {} when none did."""
+    scheduling = {node.rsplit('/', 1)[-1]: status['scheduling']
+                  for node, status in sorted(log.extra.get('diagnostics', {}).items())
+                  if 'scheduling' in status}
+    return {'scheduling': scheduling} if scheduling else {}
 
 
 def metrics_document(scenario: Scenario, runs: dict[str, RunLog], vehicle: Vehicle) -> dict[str, Any]:

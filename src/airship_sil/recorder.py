@@ -39,6 +39,7 @@ from airship_runtime.ros import (
     run,
     unmatched,
 )
+from airship_runtime.scheduling import scheduling
 from airship_runtime.step import ConfigError
 from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter
 
@@ -118,7 +119,8 @@ class RecorderNode(Node):
             if self._diagnostics.due(stamp):
                 self._diagnostics.publish(stamp, {'messages': sum(self.bag.counts.values()),
                                                   'lost': sum(self.lost.values()),
-                                                  'undecodable': self.undecodable})
+                                                  'undecodable': self.undecodable,
+                                                  'scheduling': scheduling()})
 
     def _on_lost(self, topic: str, info: QoSMessageLostInfo) -> None:
         self.lost[topic] += info.total_count_change

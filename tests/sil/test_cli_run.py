@@ -55,7 +55,8 @@ def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> No
     assert 'cg_shift' not in result.stdout and 'aerodynamic_change' in result.stdout
 
 
-def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path, domain_ids) -> None:
+def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path, domain_ids,
+                                                                 expected_scheduling: str) -> None:
     out = tmp_path / 'graph'
     result = airship_sil('run', '--controller', 'smc', '--duration', '1', '--out', str(out),
                          '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
@@ -70,6 +71,9 @@ def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path,
     assert nodes['/airship/controller']['ros__parameters']['kind'] == 'smc'
     assert {path.stem for path in (out / 'smc' / 'logs').glob('*.log')} == {
         'recorder', 'observer', 'controller', 'trajectory_generator', 'simulator'}
+    assert run['scheduling'] == dict.fromkeys(
+        ('controller', 'observer', 'recorder', 'simulator', 'trajectory_generator'), expected_scheduling)
+    assert ('without real-time priority' in result.stderr) == (expected_scheduling == 'SCHED_OTHER')
 
     report = (out / 'report.html').read_text()
     for name in ('track', 'actuators', 'lumped_uncertainty', 'sliding_surfaces', 'errors'):
