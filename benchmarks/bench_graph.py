@@ -59,7 +59,8 @@ def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realt
                                   realtime=realtime, record=record)
     directory.mkdir(parents=True)
     graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
-                  domain_id, compose=compose, record=record, rt_priority=rt_priority)
+                  domain_id, compose=compose, record=record, rt_priority=rt_priority,
+                  realtime=realtime)
     graph.run(timeout_s=900)
     log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
     seconds = float(re.search(r'done: \d+ steps in ([\d.]+) s', log).group(1))

@@ -163,7 +163,8 @@ class GraphFlight:
             args.scenario, scenario, observer_config, controller_config, self.bag,
             realtime=args.realtime))
         self.graph = Graph(directory, parameters, domain_id, compose=args.compose,
-                           stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority)
+                           stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority,
+                           realtime=args.realtime)
         self._progress = progress
         self._task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
         self._observation_points = make_trajectory(scenario.trajectory).observation_points

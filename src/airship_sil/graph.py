@@ -210,12 +210,14 @@ def parameter_file(path: Path, parameters: dict[str, dict[str, Any]]) -> Path:
 
 
 class Graph:
-    """Starts the processes of one run and watches them until the simulator finishes."""
+    """Starts the processes of one run and watches them until the simulator finishes.
+    `rt_priority`: the processes' SCHED_FIFO priority (0: the default scheduler); `realtime`:
+    the parameters pace the graph by the wall clock (the recorder's priority follows it)."""
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
                  compose: bool = False, record: bool = True, telemetry: bool = False,
                  replay: bool = False, stall_timeout_s: float = STALL_TIMEOUT_S,
-                 rt_priority: int = RT_PRIORITY) -> None:
+                 rt_priority: int = RT_PRIORITY, realtime: bool = False) -> None:
         self.stall_timeout_s = stall_timeout_s
         self.listener: GraphListener | None = None
         self.directory = directory
@@ -226,6 +228,7 @@ class Graph:
         self.telemetry = telemetry
         self.replay = replay
         self.rt_priority = rt_priority
+        self.realtime = realtime
         self.environment = graph_environment(domain_id, rt_priority)
         self.processes: dict[str, NodeProcess] = {}
         #: Processes that did not stop within their grace and were killed.
@@ -243,7 +246,7 @@ class Graph:
             popen = subprocess.Popen(
                 [sys.executable, '-m', module, '--ros-args', '--params-file',
                  str(self.parameters_path)],
-                stdout=log, stderr=subprocess.STDOUT, env=self.environment,
+                stdout=log, stderr=subprocess.STDOUT, env=self._environment_of(name),
                 start_new_session=True,          # the runner alone decides when they stop
                 preexec_fn=_die_with_parent)
         self.processes[name] = NodeProcess(name, popen, log_path)
@@ -252,6 +255,15 @@ class Graph:
         """Listen on the domain for DISCOVERY_S (GraphError, exit 2, if nodes of another graph
         are on it), then start the processes."""
         start_graphs([self])
+
+    def _environment_of(self, name: str) -> dict[str, str]:
+        """The environment of process `name`. Paced by the wall clock (real time, telemetry),
+        the recorder, off the command's path, runs one real-time priority below the loop: the
+        loop then never waits for it, and it has the rest of the cores. In lockstep the loops
+        (two at once) would take every core, so it shares the loop's priority and keeps up."""
+        if name == 'recorder' and (self.realtime or self.telemetry) and self.rt_priority > 1:
+            return {**self.environment, RT_PRIORITY_ENV: str(self.rt_priority - 1)}
+        return self.environment
 
     def _refuse_foreign(self) -> None:
         """GraphError (exit 2) if the listener has found nodes of another graph."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import re
@@ -15,6 +16,7 @@ import yaml
 from rosbags.rosbag2 import Reader
 
 from airship_model.scenario import load_scenario
+from airship_sil.graph import RT_PRIORITY
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
 from airship_sil.rundir import strict_json
@@ -120,6 +122,31 @@ def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path
         assert metrics[kind]['steps'] == 4000
         for key in ('whole_run', 'chattering', 'windows'):
             assert _close(metrics[kind][key], in_process[key]), (kind, key)
+
+
+def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_recorder_below_the_loop(
+        tmp_path: Path, domain_ids, expected_scheduling: str) -> None:
+    out = tmp_path / 'realtime'
+    result = airship_sil('run', '--realtime', '--controller', 'usmc', '--duration', '2', '--out',
+                         str(out), '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
+                         timeout_s=400)
+    assert result.returncode == 0, result.stderr
+    run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
+    realtime, steps = run['realtime'], run['steps']
+    assert 0 <= realtime['missed_deadlines'] <= steps
+    assert 0.0 < realtime['latency_p50_ms'] <= realtime['latency_p99_ms'] <= realtime['latency_max_ms']
+    with Reader(out / 'usmc' / 'bag') as reader:
+        stamps = {topic: [] for topic in ('/clock', '/airship/odom', '/airship/control/actuators')}
+        for connection, stamp, _ in reader.messages():
+            if connection.topic in stamps:
+                stamps[connection.topic].append(stamp)
+    clock = stamps['/clock']
+    assert len(clock) == steps and all(b - a == 2_000_000 for a, b in itertools.pairwise(clock))
+    assert set(stamps['/airship/control/actuators']) <= set(stamps['/airship/odom'])  # answers
+    recorder = expected_scheduling if expected_scheduling == 'SCHED_OTHER' else f'SCHED_FIFO {RT_PRIORITY - 1}'
+    assert run['scheduling'] == {'controller': expected_scheduling, 'observer': expected_scheduling,
+                                 'recorder': recorder, 'simulator': expected_scheduling,
+                                 'trajectory_generator': expected_scheduling}
 
 
 def _close(a: object, b: object) -> bool:
