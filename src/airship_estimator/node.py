@@ -54,6 +54,10 @@ class ObserverStep:
                     'covariance': lumped_covariance,
                     'std': np.sqrt(np.maximum(np.diag(lumped_covariance), 0.0))}}
 
+    def prepare(self) -> None:
+        """The prediction for the next odometry, made while it is on its way."""
+        self.observer.predict_ahead()
+
     def status(self) -> dict[str, object]:
         return {'innovation_nis': f'{self._nis:.2f}', 'covariance_resets': self._resets}
 

@@ -207,12 +207,19 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
     def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,  # noqa: N803
                 **fx_args: Any) -> None:
         """Sigma points, process model and unscented transform in one call (filterpy's predict
-        also re-draws sigma points from the prior for its update; the linear update needs none)."""
-        self.x, self.P, self.sigmas_f = unscented_prediction(
-            self.x, self.P, self.Q, self._dt if dt is None else dt, fx_args['applied'],
-            self.params, self.Wm, self.Wc, self._spread)
+        also re-draws sigma points from the prior for its update; the linear update needs none).
+        `predicted`: the result of `prediction` made beforehand with these same inputs."""
+        predicted = fx_args.get('predicted')
+        self.x, self.P, self.sigmas_f = predicted if predicted is not None else self.prediction(
+            self._dt if dt is None else dt, fx_args['applied'])
         self.x_prior = self.x.copy()
         self.P_prior = self.P.copy()
+
+    def prediction(self, dt: float, applied: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What `predict` over dt (s) with `applied` would make of the current x, P and Q
+        (x_prior, P_prior, propagated sigma points), without changing the filter."""
+        return unscented_prediction(self.x, self.P, self.Q, dt, applied, self.params, self.Wm,
+                                    self.Wc, self._spread)
 
     def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,  # noqa: N803
                **hx_args: Any) -> None:
@@ -270,7 +277,9 @@ class LumpedUncertaintyObserver:
 
     `observe(stamp_ns, eta, nu, std)` predicts from the previous odometry stamp with the actuators the
     nominal lag model says were applied, then updates with the odometry. `command(u)` records the
-    command sent after that odometry; it acts from then on.
+    command sent after that odometry; it acts from then on. `predict_ahead()`, while the node
+    waits for the next odometry, makes the prediction for the stamp it expects; `observe` uses it
+    if that stamp comes, so the estimates are the same, bit for bit, whether it is called or not.
     """
 
     def __init__(self, vehicle: Vehicle, config: ObserverConfig, *, stock: bool = False) -> None:
@@ -292,6 +301,31 @@ class LumpedUncertaintyObserver:
         self._r_std: np.ndarray | None = None
         self._r = self._default_r
         self._q = np.zeros((STATE_SIZE, STATE_SIZE))
+        self._step_ns: int | None = None           # between the last two odometry stamps
+        #: (stamp ns, x_prior, P_prior, sigma points) made by `predict_ahead` for that stamp.
+        self._ahead: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def predict_ahead(self) -> None:
+        """Make the prediction for the next odometry, expected one step (the last one) after the
+        latest: what it depends on (x, P, the applied actuators, dt) is known before it comes.
+        Nothing is made before the second sample, or for the stock filter."""
+        self._ahead = None
+        if (self._step_ns is None or self._applied is None
+                or not isinstance(self.filter, LumpedUncertaintyUKF)):
+            return
+        dt = self._step_ns / 1e9                  # as observe() will compute it
+        self.filter.Q = self._process_noise(dt)
+        try:
+            predicted = self.filter.prediction(dt, self._applied)
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+            return                                # observe() resets P when the stamp comes
+        self._ahead = (self._stamp_ns + self._step_ns, *predicted)
+
+    def _process_noise(self, dt: float) -> np.ndarray:
+        """Q for a step of dt s (rebuilt only when dt changes)."""
+        if dt != self._q_step:
+            self._q, self._q_step = self.config.process_covariance(dt), dt
+        return self._q
 
     def command(self, u: np.ndarray) -> None:
         """Record the actuator command (N, rad) sent after the latest odometry."""
@@ -313,14 +347,15 @@ class LumpedUncertaintyObserver:
         else:
             dt = (stamp_ns - self._stamp_ns) / 1e9
             applied = self._applied if self._applied is not None else self._command
-            if dt != self._q_step:
-                self._q, self._q_step = self.config.process_covariance(dt), dt
-            ukf.Q = self._q
+            ukf.Q = self._process_noise(dt)
+            ahead = ({'predicted': self._ahead[1:]}          # made for this stamp: it cannot
+                     if self._ahead is not None and self._ahead[0] == stamp_ns else {})   # fail
+            self._ahead = None
             def mean_only() -> None:
                 ukf.x = observer_transition(ukf.x, dt, applied, self.params)
 
             resets = self.covariance_resets
-            self._guarded(lambda: ukf.predict(dt=dt, applied=applied), mean_only)
+            self._guarded(lambda: ukf.predict(dt=dt, applied=applied, **ahead), mean_only)
             self._applied = model.actuator_lag_exact(applied, self._command, dt, self.params)
             self._guarded(lambda: ukf.update(z, R=r), lambda: None)
             self._resets_in_a_row = self._resets_in_a_row + 1 if self.covariance_resets > resets else 0
@@ -328,6 +363,7 @@ class LumpedUncertaintyObserver:
                 raise ObserverDivergedError(
                     f'the observer reset its covariance on {self._resets_in_a_row} odometry samples '
                     f'in a row (at {stamp_ns / 1e9:.3f} s): its tuning or the odometry is wrong')
+        self._step_ns = None if self._stamp_ns is None else stamp_ns - self._stamp_ns
         self._stamp_ns = stamp_ns
         self._last_measurement = z
         nis = float(ukf.y @ ukf.SI @ ukf.y)

@@ -172,6 +172,7 @@ class NodeRuntime(Node):
                 0.0 <= watchdog_s <= 60.0):
             raise ConfigError(f'watchdog_timeout_s: {watchdog_s!r}; allowed: 0 (off) to 60 s')
         self.step_function = make_step(settings)
+        self._prepare = getattr(self.step_function, 'prepare', None)
         self.joiner = Joiner(self.spec, newest_wins=self.topology.newest_wins,
                              next_stamp=getattr(self.step_function, 'next_stamp', lambda _: 0))
         kind = message_kind(self.step_function)
@@ -320,6 +321,8 @@ class NodeRuntime(Node):
             self._report(stamp, force=True)
         elif self.diagnostics.due(stamp):
             self._report(stamp)
+        if self._prepare is not None:           # while the next inputs are on their way
+            self._prepare()
 
     def _publish(self, stamp: int, outputs: dict[str, Any]) -> None:
         if self.realtime:

@@ -29,6 +29,15 @@ class Step(Protocol):
         """Values for /diagnostics (strings or numbers)."""
 
 
+class PreparingStep(Step, Protocol):
+    """A step with work for the next step that needs none of its inputs (the observer's
+    prediction). The runtime calls `prepare` once a step is published, while the next inputs are
+    on their way; the in-process loop does not. Outputs must not depend on whether it is called."""
+
+    def prepare(self) -> None:
+        """Begin the next step's work that needs no input."""
+
+
 class SourceStep(Step, Protocol):
     """A step that owns the clock: its nominal period (ns, the real-time timer's) and the stamp
     of each step."""

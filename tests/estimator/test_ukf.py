@@ -135,3 +135,53 @@ def test_resets_on_every_sample_end_the_run_loudly(vehicle: Vehicle) -> None:
     observer.filter.P[0, 0] = -1.0
     with pytest.raises(ObserverDivergedError, match=f'{MAX_CONSECUTIVE_RESETS} odometry samples in a row'):
         observer.observe(round(2 * MAX_CONSECUTIVE_RESETS * STEP * 1e9), eta, nu)
+
+
+def _estimates(observer: LumpedUncertaintyObserver, samples: list, stamps: list[int],
+               ahead: bool) -> list[tuple[np.ndarray, ...]]:
+    """Every estimate of `samples` at `stamps` (ns), the command recorded after each odometry;
+    with `ahead`, the prediction made ahead between the two, as the node does."""
+    out = []
+    for stamp, (_, eta, nu, command) in zip(stamps, samples):
+        estimate = observer.observe(stamp, eta, nu)
+        observer.command(command)
+        if ahead:
+            observer.predict_ahead()
+        out.append((estimate.eta, estimate.nu, estimate.lumped_uncertainty,
+                    estimate.state_covariance, estimate.lumped_uncertainty_covariance,
+                    np.array([estimate.innovation_nis, estimate.covariance_resets])))
+    return out
+
+
+def test_the_prediction_made_ahead_changes_no_estimate_by_a_bit(vehicle: Vehicle) -> None:
+    _, samples = flight_data(600, seed=3)
+    rng = np.random.default_rng(3)
+    # Mostly the nominal step, so the stamp expected ahead is right; now and then not.
+    steps = rng.choice([2_000_000, 2_000_000, 2_000_000, 1_000_000, 3_000_000], size=len(samples))
+    stamps = list(np.cumsum(steps) - steps[0])
+    made = [_estimates(LumpedUncertaintyObserver(vehicle, load_observer_config()), samples, stamps,
+                       ahead) for ahead in (False, True)]
+    for k, (direct, ahead) in enumerate(zip(*made)):
+        for a, b in zip(direct, ahead):
+            assert np.array_equal(a, b), k
+
+
+def test_a_prediction_made_ahead_is_used_when_its_stamp_comes_and_only_then(
+        vehicle: Vehicle) -> None:
+    _, samples = flight_data(3)
+
+    def predicted_ahead() -> LumpedUncertaintyObserver:
+        observer = LumpedUncertaintyObserver(vehicle, load_observer_config())
+        for stamp, (_, eta, nu, command) in zip((0, 2_000_000), samples):
+            observer.observe(stamp, eta, nu)
+            observer.command(command)
+        observer.predict_ahead()
+
+        def no_prediction(*_: object) -> None:
+            raise AssertionError('predicted again')
+        observer.filter.prediction = no_prediction
+        return observer
+
+    predicted_ahead().observe(4_000_000, *samples[2][1:3])       # the stamp expected: used
+    with pytest.raises(AssertionError, match='predicted again'):
+        predicted_ahead().observe(5_000_000, *samples[2][1:3])   # another: predicted anew
