@@ -24,9 +24,10 @@ from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_sil.bag import BagWriter, read_run, typestore, write_run_bag
 from airship_sil.chunks import read_topics
-from airship_sil.loop import RunLog, run_scenario
+from airship_sil.loop import run_scenario
 from airship_sil.metrics import feasibility, metrics_document
 from airship_sil.report import write_figures
+from airship_sil.runlog import RunLog
 
 #: Reads of the bag timed; the median is the figure (this machine's timings vary by half).
 READS = 7

@@ -19,11 +19,11 @@ from airship_model.config import ConfigError
 from airship_model.scenario import Scenario, load_scenario
 from airship_sil.bag import BagError, bag_mcap_files, bag_metadata, read_run
 from airship_sil.chunks import MCAP_MAGIC
-from airship_sil.loop import RunLog
 from airship_sil.metrics import metrics_document
 from airship_sil.recover import recover
 from airship_sil.report import write_figures, write_report
 from airship_sil.rundir import write_metrics
+from airship_sil.runlog import RunLog
 
 
 @dataclass

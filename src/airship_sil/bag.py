@@ -28,7 +28,7 @@ from rosbags.typesys.store import Typestore
 
 from airship_msgs import contract, convert
 from airship_sil.chunks import ChunkError, read_topics
-from airship_sil.loop import SIGNALS, SOURCES_OF_SIGNALS, RunLog, wrap_pose_angles
+from airship_sil.runlog import SIGNALS, SOURCES_OF_SIGNALS, RunLog, wrap_pose_angles
 
 #: Uncompressed size at which the writer closes a chunk (bytes); the recorder also closes one
 #: every flush period.

@@ -39,7 +39,7 @@ from airship_sil.graph import (
     GraphError,
     on_stop_signal,
 )
-from airship_sil.loop import RunLog, run_closed_loop
+from airship_sil.loop import run_closed_loop
 from airship_sil.metrics import metrics_document
 from airship_sil.rundir import (
     default_run_directory,
@@ -48,6 +48,7 @@ from airship_sil.rundir import (
     write_run_json,
     write_run_record,
 )
+from airship_sil.runlog import RunLog
 from airship_sim.plant import Plant, PlantDivergedError
 
 if TYPE_CHECKING:                     # the campaign's modules load Dask: only when it runs

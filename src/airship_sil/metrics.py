@@ -25,7 +25,7 @@ import numpy as np
 from airship_controller.feasibility import reference_margins
 from airship_model.scenario import Scenario
 from airship_model.vehicle import ACTUATOR_NAMES, Vehicle
-from airship_sil.loop import RunLog
+from airship_sil.runlog import RunLog
 from airship_sim.environment import Environment
 
 INITIAL_WINDOW_S = (0.0, 30.0)

@@ -21,8 +21,8 @@ import numpy as np  # noqa: E402
 
 from airship_model.scenario import Scenario  # noqa: E402
 from airship_model.vehicle import ACTUATOR_NAMES, Vehicle  # noqa: E402
-from airship_sil.loop import RunLog  # noqa: E402
 from airship_sil.metrics import feasibility, tracking_errors  # noqa: E402
+from airship_sil.runlog import RunLog  # noqa: E402
 
 COLOURS = {'smc': 'tab:red', 'usmc': 'tab:blue'}
 AXES_D = ('X (N)', 'Y (N)', 'Z (N)', 'K (N m)', 'M (N m)', 'N (N m)')

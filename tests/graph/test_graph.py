@@ -21,7 +21,8 @@ from airship_controller.trajectory import make_trajectory
 from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_sil.bag import read_run
-from airship_sil.loop import SIGNALS, run_scenario
+from airship_sil.loop import run_scenario
+from airship_sil.runlog import SIGNALS
 
 GUST = Path(__file__).with_name('gust.yaml')
 GUST_RETIMED = Path(__file__).with_name('gust-retimed.yaml')

@@ -26,7 +26,8 @@ from airship_msgs import contract
 from airship_runtime.ros import ros_qos
 from airship_sil.bag import read_run
 from airship_sil.graph import Graph, GraphError
-from airship_sil.loop import SIGNALS, run_scenario
+from airship_sil.loop import run_scenario
+from airship_sil.runlog import SIGNALS
 
 GUST = Path(__file__).with_name('gust.yaml')
 DURATION_S = 3.0

@@ -25,3 +25,12 @@ def test_the_simulator_node_is_the_one_that_loads_the_plant() -> None:
     result = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
                             timeout=120, check=True)
     assert result.stdout.strip() == 'True'
+
+
+def test_the_recorder_loads_none_of_the_loops_nodes() -> None:
+    probe = ('import sys\nimport airship_sil.recorder\n'
+             'print(sorted({m.split(".")[0] for m in sys.modules} & {"airship_sim", '
+             '"airship_estimator", "airship_controller", "filterpy"}))\n')
+    result = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
+                            timeout=120, check=True)
+    assert result.stdout.strip() == '[]', result.stdout

@@ -23,7 +23,8 @@ from airship_sil.bag import bag_metadata, mcap_file, read_run, write_run_bag
 from airship_sil.chunks import ChunkError, read_summary, read_topics
 from airship_sil.cli import main
 from airship_sil.graph import resolved_run
-from airship_sil.loop import SIGNALS, run_scenario
+from airship_sil.loop import run_scenario
+from airship_sil.runlog import SIGNALS
 
 DURATION_S = 0.4
 PAPER = Path(__file__).parents[2] / 'src' / 'airship_model' / 'scenarios' / 'paper.yaml'

@@ -24,8 +24,8 @@ import pyarrow.parquet as pq
 from airship_controller.trajectory import make_trajectory
 from airship_model.config import ConfigError
 from airship_sil.campaign.spec import Campaign, case_scenario
-from airship_sil.loop import RunLog
 from airship_sil.metrics import run_metrics
+from airship_sil.runlog import RunLog
 
 #: Prefixes of the columns of axis values and of metrics.
 AXIS_PREFIX, METRIC_PREFIX = 'scenario.', 'metrics.'
