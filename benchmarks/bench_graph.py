@@ -59,17 +59,16 @@ def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realt
                                   realtime=realtime, record=record)
     directory.mkdir(parents=True)
     graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
-                  domain_id, compose=compose, record=record, rt_priority=rt_priority,
-                  realtime=realtime)
+                  domain_id, compose=compose, record=record, rt_priority=rt_priority)
     graph.run(timeout_s=900)
     log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
     seconds = float(re.search(r'done: \d+ steps in ([\d.]+) s', log).group(1))
     return steps / seconds, directory / 'bag'
 
 
-def measure(root: Path, steps: int, domain: int, rt_priority: int,
-            rates: dict[str, float]) -> None:
-    """One measurement of each lockstep setup into `rates` (steps/s) at `rt_priority`."""
+def measure(root: Path, steps: int, domain: int, rt_priority: int) -> dict[str, float]:
+    """Steps per second of each lockstep setup at `rt_priority`, one measurement each."""
+    rates: dict[str, float] = {}
     rates['null_ring_multi_process'] = ring_steps_per_s(steps, False, domain, rt_priority)
     rates['null_ring_composed'] = ring_steps_per_s(steps, True, domain, rt_priority)
     for name, compose, record in (('graph_multi_process', False, False),
@@ -79,6 +78,7 @@ def measure(root: Path, steps: int, domain: int, rt_priority: int,
         rates[name], _ = graph_run(root / f'{name}-{rt_priority}', steps, compose=compose,
                                    record=record, realtime=False, domain_id=domain,
                                    rt_priority=rt_priority)
+    return rates
 
 
 def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int) -> dict[str, object]:
@@ -103,8 +103,7 @@ def main() -> None:
     schedulers = {f'SCHED_FIFO {RT_PRIORITY}': RT_PRIORITY, 'SCHED_OTHER': 0}
     figures: dict[str, object] = {'steps': args.steps, 'schedulers': {}}
     for label, rt_priority in schedulers.items():          # the runner's default first
-        rates: dict[str, float] = {}
-        measure(root, args.steps, domain, rt_priority, rates)
+        rates = measure(root, args.steps, domain, rt_priority)
         figures['schedulers'][label] = {
             'lockstep_steps_per_s': rates,
             'multi_process_over_null_ring': rates['graph_multi_process'] / rates['null_ring_multi_process'],

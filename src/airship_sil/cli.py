@@ -40,7 +40,7 @@ from airship_sil.graph import (
     on_stop_signal,
 )
 from airship_sil.loop import run_closed_loop
-from airship_sil.metrics import metrics_document
+from airship_sil.metrics import metrics_document, node_scheduling
 from airship_sil.rundir import (
     default_run_directory,
     mark_run,
@@ -164,8 +164,7 @@ class GraphFlight:
             args.scenario, scenario, observer_config, controller_config, self.bag,
             realtime=args.realtime))
         self.graph = Graph(directory, parameters, domain_id, compose=args.compose,
-                           stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority,
-                           realtime=args.realtime)
+                           stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority)
         self._progress = progress
         self._task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
         self._observation_points = make_trajectory(scenario.trajectory).observation_points
@@ -195,8 +194,8 @@ class GraphFlight:
         if self.realtime:                                                  # its last status
             log.extra['realtime'] = {key: float(simulator[key]) for key in REALTIME_KEYS
                                      if key in simulator}
-        refused = sorted(node.rsplit('/', 1)[-1] for node, status in log.extra['diagnostics'].items()
-                         if status.get('scheduling') == 'SCHED_OTHER')
+        refused = [node for node, scheduler in node_scheduling(log).get('scheduling', {}).items()
+                   if scheduler == 'SCHED_OTHER']
         if self.graph.rt_priority and refused:
             print(f'note: {", ".join(refused)} ran without real-time priority, refused (the '
                   f'reason is in {self.graph.directory / "logs"})', file=sys.stderr)

@@ -211,13 +211,12 @@ def parameter_file(path: Path, parameters: dict[str, dict[str, Any]]) -> Path:
 
 class Graph:
     """Starts the processes of one run and watches them until the simulator finishes.
-    `rt_priority`: the processes' SCHED_FIFO priority (0: the default scheduler); `realtime`:
-    the parameters pace the graph by the wall clock (the recorder's priority follows it)."""
+    `rt_priority`: the processes' SCHED_FIFO priority (0: the default scheduler)."""
 
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
                  compose: bool = False, record: bool = True, telemetry: bool = False,
                  replay: bool = False, stall_timeout_s: float = STALL_TIMEOUT_S,
-                 rt_priority: int = RT_PRIORITY, realtime: bool = False) -> None:
+                 rt_priority: int = RT_PRIORITY) -> None:
         self.stall_timeout_s = stall_timeout_s
         self.listener: GraphListener | None = None
         self.directory = directory
@@ -228,7 +227,6 @@ class Graph:
         self.telemetry = telemetry
         self.replay = replay
         self.rt_priority = rt_priority
-        self.realtime = realtime
         self.environment = graph_environment(domain_id, rt_priority)
         self.processes: dict[str, NodeProcess] = {}
         #: Processes that did not stop within their grace and were killed.
@@ -261,9 +259,15 @@ class Graph:
         the recorder, off the command's path, runs one real-time priority below the loop: the
         loop then never waits for it, and it has the rest of the cores. In lockstep the loops
         (two at once) would take every core, so it shares the loop's priority and keeps up."""
-        if name == 'recorder' and (self.realtime or self.telemetry) and self.rt_priority > 1:
+        if name == 'recorder' and self.rt_priority > 1 and self._paced_by_wall_clock():
             return {**self.environment, RT_PRIORITY_ENV: str(self.rt_priority - 1)}
         return self.environment
+
+    def _paced_by_wall_clock(self) -> bool:
+        """Whether the graph parameters in the parameter file say real time or telemetry."""
+        document = yaml.safe_load(self.parameters_path.read_text())
+        recorder = document.get(f'{contract.NAMESPACE}/recorder', {}).get('ros__parameters', {})
+        return bool(recorder.get('realtime')) or recorder.get('source') == 'telemetry'
 
     def _refuse_foreign(self) -> None:
         """GraphError (exit 2) if the listener has found nodes of another graph."""
