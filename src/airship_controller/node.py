@@ -30,9 +30,7 @@ class ControllerStep:
         self.config = config
         self.kind = self.config.kind
         self.controller = SlidingModeController(vehicle, self.config)
-        zeros = np.zeros(6)                              # compiles the control law now
-        SlidingModeController(vehicle, self.config).command(
-            0.0, zeros, zeros, Reference(0.0, zeros, zeros, zeros), zeros)
+        SlidingModeController.compile(vehicle, self.config)
         self._steps = 0
         self._saturated_steps = 0
 

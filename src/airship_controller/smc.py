@@ -207,6 +207,13 @@ class SlidingModeController:
         self._estimate: np.ndarray | None = None
         self._estimate_t: float | None = None
 
+    @classmethod
+    def compile(cls, vehicle: Vehicle, config: ControllerConfig) -> None:
+        """Run a throwaway controller of `vehicle` once, so that numba compiles (or loads from
+        its cache) the control law and the allocation now rather than in a run's first step."""
+        zeros = np.zeros(6)
+        cls(vehicle, config).command(0.0, zeros, zeros, Reference(0.0, zeros, zeros, zeros), zeros)
+
     def filtered_estimate(self, t: float, lumped_uncertainty: np.ndarray) -> np.ndarray:
         """The USMC's low-passed lumped uncertainty at time t (s), per DOF; zeros for the SMC."""
         if not self._use_estimate:

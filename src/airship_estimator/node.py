@@ -28,9 +28,7 @@ class ObserverStep:
         self.observer = LumpedUncertaintyObserver(vehicle, config)
         self._nis = 0.0
         self._resets = 0
-        warm = LumpedUncertaintyObserver(vehicle, self.observer.config)   # compiles the filter
-        for stamp in (0, round(self.observer.config.nominal_step_s * 1e9)):
-            warm.observe(stamp, np.zeros(6), np.zeros(6))
+        LumpedUncertaintyObserver.compile(vehicle, self.observer.config)
 
     @classmethod
     def from_parameters(cls, settings: dict[str, Any]) -> ObserverStep:

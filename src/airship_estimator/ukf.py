@@ -305,6 +305,15 @@ class LumpedUncertaintyObserver:
         #: (stamp ns, x_prior, P_prior, sigma points) made by `predict_ahead` for that stamp.
         self._ahead: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
 
+    @classmethod
+    def compile(cls, vehicle: Vehicle, config: ObserverConfig) -> None:
+        """Run a throwaway observer of `vehicle` through two steps, so that numba compiles (or
+        loads from its cache) the filter's kernels now rather than in a run's first step."""
+        observer = cls(vehicle, config)
+        for stamp in (0, round(config.nominal_step_s * 1e9)):
+            observer.observe(stamp, np.zeros(6), np.zeros(6))
+        observer.predict_ahead()
+
     def predict_ahead(self) -> None:
         """Make the prediction for the next odometry, expected one step (the last one) after the
         latest: what it depends on (x, P, the applied actuators, dt) is known before it comes.

@@ -27,7 +27,7 @@ class SimulatorStep:
         self.plant = Plant(scenario)
         self.period_ns = round(self.scenario.step_s * 1e9)
         self._held = np.zeros(6)                         # real time: thrust off until commanded
-        Plant(self.scenario).step(np.zeros(6))           # compiles or loads the jitted model now
+        Plant.compile(self.scenario)
 
     @classmethod
     def from_parameters(cls, settings: dict[str, Any]) -> SimulatorStep:

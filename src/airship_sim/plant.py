@@ -58,6 +58,14 @@ class Plant:
                             math.radians(start.heading_deg))
         self._sample = self.environment.sample(self.t)
 
+    @classmethod
+    def compile(cls, scenario: Scenario) -> None:
+        """Step a throwaway plant of `scenario` once, so that numba compiles (or loads from its
+        cache) the jitted model now rather than in a run's first step."""
+        plant = cls(scenario)
+        plant.step(np.zeros(6))
+        plant.true_lumped_uncertainty()
+
     @property
     def t(self) -> float:
         """Sim time of the current state, s."""
