@@ -19,7 +19,7 @@ site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"
 # interpreters at once, and they may not write .pyc files themselves (PYTHONDONTWRITEBYTECODE).
 compile_python() { .venv/bin/python -m compileall -q -x '/tests?/' "$site" src >/dev/null; }
 jobs=()
-trap 'kill "${jobs[@]}" 2>/dev/null' EXIT
+trap '[ ${#jobs[@]} -eq 0 ] || kill "${jobs[@]}" 2>/dev/null' EXIT
 # The project (editable, with the test extras) and what pip needs to build the ROS 2 interface
 # package, in one resolve.
 "${pip[@]}" -r scripts/ros-build-requirements.txt -e '.[test]'
