@@ -41,6 +41,8 @@ NODE_MODULES = {
 LOOP_NODES = ('observer', 'controller', 'trajectory_generator', 'simulator')
 TELEMETRY_NODES = ('observer', 'controller', 'trajectory_generator')
 REPLAY_NODES = ('observer', 'controller', 'trajectory_generator', 'replay')
+#: The processes that own the clock (the topology's source) when there is one.
+SOURCE_NODES = ('simulator', 'replay')
 COMPOSED = 'loop'                         #: the process name of the composed loop
 COMPOSED_MODULE = 'airship_sil.compose'
 
@@ -256,11 +258,17 @@ class Graph:
 
     def _environment_of(self, name: str) -> dict[str, str]:
         """The environment of process `name`. Paced by the wall clock (real time, telemetry),
-        the recorder, off the command's path, runs one real-time priority below the loop: the
-        loop then never waits for it, and it has the rest of the cores. In lockstep the loops
-        (two at once) would take every core, so it shares the loop's priority and keeps up."""
-        if name == 'recorder' and self.rt_priority > 1 and self._paced_by_wall_clock():
-            return {**self.environment, RT_PRIORITY_ENV: str(self.rt_priority - 1)}
+        the source (the simulator, a replayed bag), whose clock ticks and which takes the
+        command, runs one real-time priority above the loop, and the recorder, off the command's
+        path, one below: the loop then never waits for it, and it has the rest of the cores. In
+        lockstep the loops (two at once) would take every core, so all share one priority and
+        the recorder keeps up."""
+        if not self.rt_priority or not self._paced_by_wall_clock():
+            return self.environment
+        if name == 'recorder':
+            return {**self.environment, RT_PRIORITY_ENV: str(max(1, self.rt_priority - 1))}
+        if name in SOURCE_NODES:
+            return {**self.environment, RT_PRIORITY_ENV: str(min(99, self.rt_priority + 1))}
         return self.environment
 
     def _paced_by_wall_clock(self) -> bool:

@@ -124,7 +124,7 @@ def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path
             assert _close(metrics[kind][key], in_process[key]), (kind, key)
 
 
-def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_recorder_below_the_loop(
+def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_clock_above_the_loop(
         tmp_path: Path, domain_ids, expected_scheduling: str) -> None:
     out = tmp_path / 'realtime'
     result = airship_sil('run', '--realtime', '--controller', 'usmc', '--duration', '2', '--out',
@@ -143,10 +143,13 @@ def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_recorder_bel
     clock = stamps['/clock']
     assert len(clock) == steps and all(b - a == 2_000_000 for a, b in itertools.pairwise(clock))
     assert set(stamps['/airship/control/actuators']) <= set(stamps['/airship/odom'])  # answers
-    recorder = expected_scheduling if expected_scheduling == 'SCHED_OTHER' else f'SCHED_FIFO {RT_PRIORITY - 1}'
-    assert run['scheduling'] == {'controller': expected_scheduling, 'observer': expected_scheduling,
-                                 'recorder': recorder, 'simulator': expected_scheduling,
-                                 'trajectory_generator': expected_scheduling}
+    def shifted(offset: int) -> str:        # the loop's priority plus offset, if it has one
+        return expected_scheduling if expected_scheduling == 'SCHED_OTHER' else (
+            f'SCHED_FIFO {RT_PRIORITY + offset}')
+    # the simulator ticks and takes the command above the loop; the recorder runs below it
+    assert run['scheduling'] == {'controller': shifted(0), 'observer': shifted(0),
+                                 'recorder': shifted(-1), 'simulator': shifted(1),
+                                 'trajectory_generator': shifted(0)}
 
 
 def _close(a: object, b: object) -> bool:
