@@ -3,6 +3,13 @@
 # (editable, with the test extras). Idempotent: a second run only checks what is installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# One setup of this checkout at a time (the quick start's two commands may be started together):
+# a second one waits for the first, then finds everything in place.
+exec 9> .venv.lock
+if command -v flock >/dev/null && ! flock -n 9; then
+    echo "setup: another setup of this checkout is running; waiting for it" >&2
+    flock 9
+fi
 python=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
     "$python" - <<'PY' || { echo "setup: CPython 3.10-3.13 is required (set PYTHON=...)" >&2; exit 1; }
