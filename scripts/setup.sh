@@ -24,7 +24,9 @@ site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"
 # Byte-compile what pip installed (not the packages' test suites, which nobody imports) and our
 # sources, beside the other steps rather than file by file inside pip: a graph starts ten
 # interpreters at once, and they may not write .pyc files themselves (PYTHONDONTWRITEBYTECODE).
-compile_python() { .venv/bin/python -m compileall -q -x '/tests?/' "$site" src >/dev/null; }
+# Like pip's own byte-compiling, a module that does not compile (some packages ship files for
+# other Python versions) is left to fail where it is imported, not here.
+compile_python() { .venv/bin/python -m compileall -q -x '/tests?/' "$site" src >/dev/null || true; }
 jobs=()
 trap '[ ${#jobs[@]} -eq 0 ] || kill "${jobs[@]}" 2>/dev/null' EXIT
 # The project (editable, with the test extras) and what pip needs to build the ROS 2 interface
