@@ -33,7 +33,8 @@ trap '[ ${#jobs[@]} -eq 0 ] || kill "${jobs[@]}" 2>/dev/null' EXIT
 # package, in one resolve.
 "${pip[@]}" -r scripts/ros-build-requirements.txt -e '.[test]'
 compile_python &
-jobs+=($!)
+byte_compile=$!
+jobs+=("$byte_compile")
 # numba's on-disk cache checks only a function's own file, not the jitted functions it calls:
 # drop every cache when any source changed, so no stale inlined model survives an update.
 sources=$(find src -name '*.py' -print0 | sort -z | xargs -0 cat | sha256sum | cut -d' ' -f1)
@@ -45,9 +46,8 @@ fi
 # and the bag reader once now (about 45 s of CPU after a change), so that the graph's nodes,
 # which all start at once, load them from the cache instead of compiling them together in their
 # first step. The cores need nothing of airship_msgs: they compile while it builds.
-warm=0
+cores=
 if ! ls src/airship_sil/__pycache__/chunks*.nbi >/dev/null 2>&1; then
-    warm=1
     echo "compiling the model, codecs and bag reader (numba, once)"
     .venv/bin/python -c "from airship_controller.smc import SlidingModeController, load_controller_config
 from airship_estimator.ukf import LumpedUncertaintyObserver, load_observer_config
@@ -70,7 +70,7 @@ if [ "$(cat .venv/.airship-msgs-sources 2>/dev/null)" != "$messages" ]; then
     "${pip[@]}" --no-build-isolation ./src/airship_msgs
     echo "$messages" > .venv/.airship-msgs-sources
 fi
-if [ "$warm" = 1 ]; then
+if [ -n "$cores" ]; then
     wait "$cores" || { cat .venv/.compile-cores.log >&2; echo "setup: compiling the cores failed" >&2; exit 1; }
     .venv/bin/python -c "import tempfile, pathlib
 from airship_sil.loop import run_scenario
@@ -83,6 +83,6 @@ run_metrics(log, scenario, scenario.load_vehicle())
 with tempfile.TemporaryDirectory(prefix='airship-sil-warm-') as scratch:
     read_run(write_run_bag(log, pathlib.Path(scratch) / 'bag', {}), {})"
 fi
-wait "${jobs[0]}"
+wait "$byte_compile"
 compile_python          # what the interface package added meanwhile
 trap - EXIT

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import fcntl
+import functools
 import json
 import math
 import os
@@ -41,8 +42,6 @@ NODE_MODULES = {
 LOOP_NODES = ('observer', 'controller', 'trajectory_generator', 'simulator')
 TELEMETRY_NODES = ('observer', 'controller', 'trajectory_generator')
 REPLAY_NODES = ('observer', 'controller', 'trajectory_generator', 'replay')
-#: The processes that own the clock (the topology's source) when there is one.
-SOURCE_NODES = ('simulator', 'replay')
 COMPOSED = 'loop'                         #: the process name of the composed loop
 COMPOSED_MODULE = 'airship_sil.compose'
 
@@ -263,14 +262,15 @@ class Graph:
         path, one below: the loop then never waits for it, and it has the rest of the cores. In
         lockstep the loops (two at once) would take every core, so all share one priority and
         the recorder keeps up."""
-        if not self.rt_priority or not self._paced_by_wall_clock():
+        if not self.rt_priority or not self._paced_by_wall_clock:
             return self.environment
         if name == 'recorder':
             return {**self.environment, RT_PRIORITY_ENV: str(max(1, self.rt_priority - 1))}
-        if name in SOURCE_NODES:
+        if name == self.source:
             return {**self.environment, RT_PRIORITY_ENV: str(min(99, self.rt_priority + 1))}
         return self.environment
 
+    @functools.cached_property
     def _paced_by_wall_clock(self) -> bool:
         """Whether the graph parameters in the parameter file say real time or telemetry."""
         document = yaml.safe_load(self.parameters_path.read_text())
