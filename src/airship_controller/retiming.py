@@ -4,8 +4,10 @@ Every REPLAN_S the generator estimates the wind from the observer's state and lu
 uncertainty, and takes as its target the speed closest to the path's (among `CANDIDATES`
 between the configured factors of it) whose feasibility margin (`feasibility.reference_margins`,
 crab rates included; nominal model, the estimated wind) stays at least `margin` at every one of
-`LOOKAHEAD_POINTS` along the next `lookahead_m` of path; if none does, the speed with the
-largest such margin. The reference's
+`LOOKAHEAD_POINTS` along the next `lookahead_m` of path; if none does, the path's own speed. A
+speed that only makes the infeasibility smaller is not taken: on the wind envelope at 2 m/s the
+least infeasible speed was the fastest, which the controller flies worse (7 of 8 cases had a
+larger error, 2026-12-18). The reference's
 speed follows the target within `max_acceleration_m_s2`, and its distance along the path is the
 integral of that speed, so the reference stays continuous and C1 in time.
 
@@ -95,16 +97,15 @@ class ReferenceRetimer:
         return float(np.min(margins))
 
     def plan(self) -> float:
-        """The target speed (m/s): the feasible one closest to the path's, else the best."""
+        """The target speed (m/s): the one closest to the path's with the margin asked for,
+        else the path's (module docstring)."""
         nominal = self.path.speed_m_s
         factors = np.linspace(self.config.min_speed_factor, self.config.max_speed_factor,
                               CANDIDATES)
-        speeds = sorted(nominal * factors, key=lambda speed: abs(speed - nominal))
-        margins = [self.margin_at(speed) for speed in speeds]
-        for speed, margin in zip(speeds, margins):
-            if margin >= self.config.margin:
+        for speed in sorted(nominal * factors, key=lambda speed: abs(speed - nominal)):
+            if self.margin_at(speed) >= self.config.margin:
                 return float(speed)
-        return float(speeds[int(np.argmax(margins))])
+        return float(nominal)
 
     def reference(self, t: float, eta: np.ndarray | None, nu: np.ndarray | None,
                   lumped_uncertainty: np.ndarray | None) -> Reference:

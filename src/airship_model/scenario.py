@@ -124,8 +124,8 @@ class ReferenceRetiming:
     """Our extension (off by default, the paper's reference is not re-timed): the trajectory
     generator flies the path at the speed, between `min_speed_factor` and `max_speed_factor` of
     the trajectory's, whose feasibility margin with the wind that the observer estimates stays at
-    least `margin` over the next `lookahead_m` of path; the speed changes by at most
-    `max_acceleration_m_s2`."""
+    least `margin` over the next `lookahead_m` of path (if no speed does, the trajectory's own);
+    the speed changes by at most `max_acceleration_m_s2`."""
 
     enabled: bool = False
     margin: Annotated[Real, Field(ge=0, le=0.9)] = 0.3

@@ -54,6 +54,20 @@ def test_in_still_air_the_retimed_reference_is_the_path(params: np.void) -> None
         np.testing.assert_allclose(reference.eta_dot, fixed.eta_dot, atol=1e-9)
 
 
+def test_where_no_speed_has_the_margin_the_path_keeps_its_own(params: np.void) -> None:
+    # 3 m/s of tailwind 20 m before the first corner: the corner is infeasible at every speed of
+    # 3-7 m/s, 6 m/s the least so; the plan is the path's speed, not the least bad one.
+    path = make_trajectory(load_scenario('paper').trajectory).path
+    config = ReferenceRetiming(enabled=True)
+    retimer = ReferenceRetimer(path, config, params)
+    retimer.distance_m, retimer.wind_ned = 90.0, np.array([3.0, 0.0, 0.0])
+    speeds = path.speed_m_s * np.linspace(config.min_speed_factor, config.max_speed_factor, 5)
+    margins = [retimer.margin_at(speed) for speed in speeds]
+    assert max(margins) < 0.0
+    assert speeds[int(np.argmax(margins))] != path.speed_m_s
+    assert retimer.plan() == path.speed_m_s
+
+
 def test_a_leg_that_lacks_margin_is_flown_slower_at_the_acceleration_limit(params: np.void) -> None:
     # Level flight at 5 m/s in still air needs 12 % of the thrust (margin 0.88), at 4 m/s 7.5 %:
     # asking for 0.9 on the first leg (the look-ahead short of its corner) slows it to 4 m/s.
