@@ -7,7 +7,7 @@ controller:
     switching: sat                                 # sign | sat | tanh
     surface_slope: [0.4, 0.4, 0.4, 1.0, 1.0, 1.0]  # Lambda, 1/s
     switching_gain: [0.5, 0.5, 0.5, 1.0, 1.0, 1.0] # K, m/s^2 and rad/s^2
-    boundary_layer: [1.0, 1.0, 1.0, 1.0, 1.0, 0.3] # Phi, m/s and rad/s; thin on yaw (2026-12-21)
+    boundary_layer: [1.0, 1.0, 1.0, 1.0, 1.0, 0.3] # Phi, m/s and rad/s; thin on yaw: a weak rudder still closes the heading loop
     cross_track_lookahead_m: 15.0
     tau_weights: [1.0, 0.01, 1.0, 1.0, 1.0, 1.0]   # low on Y: no pure side force can be made
     axis_priority: [1, 1, 1, 2, 2, 1]              # roll and pitch get what X, Y, Z, N leave
