@@ -17,7 +17,9 @@ others were not asked for; the secondary ones (roll and pitch by default, which 
 steadies on its own) then get what the inputs have left, the primary ones held at what the first
 pass reached. So a roll demand no longer takes the tail rotor that the yaw needs: the tail rotor
 makes a roll moment too (-zt Tt), and in a sustained crosswind it used to sit at its limit
-serving the roll.
+serving the roll. Every primary axis is held equally firmly, the side force too: held at its own
+low weight, it was traded for roll, the tail rotor pushed against the yaw and the rudder went to
+its stop to make up for it (in the nominal model only, when the rudder is weaker than that).
 """
 
 from __future__ import annotations
@@ -111,7 +113,8 @@ def produced_wrench(u: np.ndarray, airspeed: float, params: np.void) -> np.ndarr
     return control_effectiveness(airspeed, params) @ v
 
 
-#: How much more the second pass of `allocate_prioritized` weighs the primary axes.
+#: How much more than the largest tau weight the second pass of `allocate_prioritized` weighs
+#: each primary axis.
 PRIMARY_HOLD = 100.0
 
 
@@ -127,5 +130,5 @@ def allocate_prioritized(tau: np.ndarray, effectiveness: np.ndarray, tau_weights
         return v
     reached = effectiveness @ v
     target = np.where(secondary, tau, reached)
-    weights = np.where(secondary, tau_weights, PRIMARY_HOLD * tau_weights)
+    weights = np.where(secondary, tau_weights, PRIMARY_HOLD * np.max(tau_weights))
     return allocate_virtual(target, effectiveness, weights, input_weights, v_min, v_max)

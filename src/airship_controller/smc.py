@@ -6,9 +6,9 @@ with the nominal model (A_0: aerodynamics with the surfaces neutral; the surface
 and d_hat = 0 for the SMC. USMC uses the same gains: that is the paper's comparison. The USMC
 passes the UKF's estimate through a first-order low-pass per DOF (`estimate_filter_s`): a UKF
 quick enough to keep its state estimate unbiased under a changing d jitters from step to step,
-and that jitter would otherwise go straight into the thrust. The yaw's is short: its estimate
-closes a loop through the rudder, which a lag destabilizes when the rudder is weaker than the
-nominal model's.
+and that jitter would otherwise go straight into the thrust. The thrust tilt follows the
+allocated one through a lag of `tilt_lag_s_N2` / T^2 (both controllers): at the trim thrust the
+state estimate's noise would otherwise swing the direction of a force that hardly matters.
 The vehicle cannot make a pure side force, so the lateral position is tracked through the yaw
 reference: psi_d = psi_path - atan(e_ct / lookahead), e_ct the cross-track error (m, > 0 right of
 the path). The side force the vehicle needs is made by sideslip instead:
@@ -70,6 +70,7 @@ class ControllerConfig:
     aileron_share: Annotated[Real, Field(gt=0, lt=1)]  # of the elevator travel
     max_crab_deg: Annotated[Real, Field(ge=0, le=60)]  # sideslip feedforward limit
     estimate_filter_s: FilterVector  # per DOF low-pass on d_hat, s (USMC)
+    tilt_lag_s_N2: Annotated[Real, Field(ge=0, le=100)]  # thrust tilt's lag x T^2, s N^2
 
 
 @dataclass(frozen=True)
@@ -206,6 +207,8 @@ class SlidingModeController:
         self._lagged = self._filter_s > 0.0                # the DOFs the low-pass acts on
         self._estimate: np.ndarray | None = None
         self._estimate_t: float | None = None
+        self._tilt: float | None = None
+        self._tilt_t: float | None = None
 
     @classmethod
     def compile(cls, vehicle: Vehicle, config: ControllerConfig) -> None:
@@ -228,6 +231,17 @@ class SlidingModeController:
         self._estimate_t = t
         return self._estimate
 
+    def lagged_tilt(self, t: float, thrust_N: float, tilt_rad: float) -> float:
+        """The tilt (rad) sent at time t (s): the allocated one through a first-order lag of
+        time constant `tilt_lag_s_N2` / T^2. The direction of a small thrust matters little to
+        the force, and at the trim thrust (3.7 N) the state estimate's noise would swing it."""
+        if self._tilt is not None and self._tilt_t is not None and self.config.tilt_lag_s_N2 > 0.0:
+            dt = max(t - self._tilt_t, 0.0)
+            lag = self.config.tilt_lag_s_N2 / max(thrust_N * thrust_N, 1e-12)
+            tilt_rad = self._tilt + (1.0 - math.exp(-dt / lag)) * (tilt_rad - self._tilt)
+        self._tilt, self._tilt_t = tilt_rad, t
+        return tilt_rad
+
     def command(self, t: float, eta: np.ndarray, nu: np.ndarray, reference: Reference,
                 lumped_uncertainty: np.ndarray) -> ControlOutput:
         """Actuator command at time t (s, the odometry stamp) for the estimated state (eta NED,
@@ -238,6 +252,7 @@ class SlidingModeController:
             self.filtered_estimate(t, lumped_uncertainty), self._gains, self._switching,
             self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
             self._secondary_axes, self._input_weights, self._v_min, self._v_max, self.params)
+        command[1] = self.lagged_tilt(t, command[0], command[1])
         saturated = (command <= self._u_min + 1e-9) | (command >= self._u_max - 1e-9)
         saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation
         return ControlOutput(command, tau, surface, error, eta_d, saturated)

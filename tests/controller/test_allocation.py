@@ -95,3 +95,23 @@ def test_roll_gets_only_what_the_yaw_leaves(vehicle: Vehicle) -> None:
     assert abs(prioritized[5] - 12.0) < 1e-2                       # the yaw is made
     assert flat[5] < 6.0                                           # without priorities it is not
     assert -5.0 < prioritized[3] < 0.0                             # roll: what is left, same sign
+
+
+def test_roll_cannot_take_the_tail_rotor_by_giving_up_the_side_force(vehicle: Vehicle) -> None:
+    # A corner at 5 m/s (model-change case 3, t = 21 s): 15 N m of yaw, which the rudder and
+    # tail rotor make together, and -8 N m of roll past the ailerons. The side force has a low
+    # weight in the first pass; held at that weight in the second, the roll bought it back: the
+    # tail rotor went hard over the other way (+2.35 N, against the yaw) and a rudder at its
+    # stop made up the yaw in the nominal model only.
+    controller = allocator(vehicle)
+    tau = np.array([5.25, -1.0, -3.1, -8.0, -13.4, 15.1])
+    command, produced = produced_by(controller, tau, 5.0, controller._secondary_axes)
+    effectiveness = control_effectiveness(5.0, controller.params)
+    first_pass = allocate_virtual(tau, effectiveness, np.where(controller._secondary_axes, 0.0,
+                                                              controller.config.tau_weights),
+                                  np.array(controller.config.input_weights),
+                                  controller._v_min, controller._v_max)
+    np.testing.assert_allclose(produced[[1, 5]], (effectiveness @ first_pass)[[1, 5]], atol=0.05)
+    assert command[5] < 0.0                                         # the tail rotor helps the yaw
+    assert vehicle.u_min[4] < command[4] < vehicle.u_max[4]         # the rudder off its stops
+    assert produced[3] < 0.0                                        # the ailerons give the roll

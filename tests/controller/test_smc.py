@@ -79,12 +79,24 @@ def test_both_controllers_lead_the_heading_into_a_turn(vehicle: Vehicle) -> None
                            plant_params(vehicle)) == pytest.approx(0.0, abs=1e-9)
 
 
-def test_the_yaw_estimate_passes_faster_than_the_forces(vehicle: Vehicle) -> None:
-    usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
+def test_each_dof_of_the_estimate_has_its_own_lag(vehicle: Vehicle) -> None:
+    lags = (0.3, 0.3, 0.3, 0.3, 0.3, 0.05)
+    usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc',
+                                                                 estimate_filter_s=lags))
     usmc.filtered_estimate(0.0, np.zeros(6))
     after = usmc.filtered_estimate(0.1, np.ones(6))                 # a unit step, 0.1 s later
-    np.testing.assert_allclose(after[:5], 1.0 - math.exp(-0.1 / 0.3))
-    assert after[5] == pytest.approx(1.0 - math.exp(-0.1 / 0.05))
+    np.testing.assert_allclose(after, 1.0 - np.exp(-0.1 / np.array(lags)))
+
+
+def test_the_tilt_lags_by_more_the_smaller_the_thrust(vehicle: Vehicle) -> None:
+    config = load_controller_config()
+    for thrust_N in (4.0, vehicle.u_max[0]):
+        controller = SlidingModeController(vehicle, config)
+        assert controller.lagged_tilt(0.0, thrust_N, 0.0) == 0.0    # the first one passes
+        lag = config.tilt_lag_s_N2 / thrust_N**2
+        assert controller.lagged_tilt(lag, thrust_N, 1.0) == pytest.approx(1.0 - math.exp(-1.0))
+    assert 0.1 < config.tilt_lag_s_N2 / 4.0**2 < 0.5                # a quarter second at trim
+    assert config.tilt_lag_s_N2 / vehicle.u_max[0]**2 < 0.01        # at full thrust, none
 
 
 def vertical_wrench(controller: SlidingModeController, depth_error_m: float) -> float:

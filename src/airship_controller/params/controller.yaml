@@ -14,6 +14,9 @@ controller:
     input_weights: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]  # regularisation on v / half range
     aileron_share: 0.3333333333333333              # differential share of the elevator travel
     max_crab_deg: 30.0                             # limit of the USMC's sideslip feedforward
-    # USMC: low-pass time constants on d_hat per DOF, s. Short on yaw: the yaw estimate closes a
-    # loop through the rudder, and with a weak rudder a 0.3 s lag made it cycle (2026-12-18).
-    estimate_filter_s: [0.3, 0.3, 0.3, 0.3, 0.3, 0.05]
+    # USMC: low-pass time constants on d_hat per DOF, s. Yaw's was 0.05 while the priorities'
+    # second pass could trade the tail rotor for roll (a weak rudder's loop cycled at 0.3).
+    estimate_filter_s: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]
+    # The thrust tilt follows the allocated one with a lag of this / T^2 (s; T in N): 0.25 s at
+    # the trim thrust (4 N), a tenth of the heave loop's 1 / Lambda; 4 ms at full thrust.
+    tilt_lag_s_N2: 4.0
