@@ -90,12 +90,12 @@ def test_each_dof_of_the_estimate_has_its_own_lag(vehicle: Vehicle) -> None:
 
 def test_the_tilt_lags_by_more_the_smaller_the_thrust(vehicle: Vehicle) -> None:
     config = load_controller_config()
-    for thrust_N in (4.0, vehicle.u_max[0]):
+    for thrust_N in (3.7, vehicle.u_max[0]):
         controller = SlidingModeController(vehicle, config)
         assert controller.lagged_tilt(0.0, thrust_N, 0.0) == 0.0    # the first one passes
         lag = config.tilt_lag_s_N2 / thrust_N**2
         assert controller.lagged_tilt(lag, thrust_N, 1.0) == pytest.approx(1.0 - math.exp(-1.0))
-    assert 0.1 < config.tilt_lag_s_N2 / 4.0**2 < 0.5                # a quarter second at trim
+    assert 0.1 < config.tilt_lag_s_N2 / 3.7**2 < 0.5                # ~0.3 s at the trim thrust
     assert config.tilt_lag_s_N2 / vehicle.u_max[0]**2 < 0.01        # at full thrust, none
 
 

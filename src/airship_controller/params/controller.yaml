@@ -17,6 +17,6 @@ controller:
     # USMC: low-pass time constants on d_hat per DOF, s. Yaw's was 0.05 while the priorities'
     # second pass could trade the tail rotor for roll (a weak rudder's loop cycled at 0.3).
     estimate_filter_s: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]
-    # The thrust tilt follows the allocated one with a lag of this / T^2 (s; T in N): 0.25 s at
-    # the trim thrust (4 N), a tenth of the heave loop's 1 / Lambda; 4 ms at full thrust.
+    # The thrust tilt follows the allocated one with a lag of this / T^2 (s; T in N): 0.29 s at
+    # the trim thrust (3.7 N), an eighth of the heave loop's 1 / Lambda; 4 ms at full thrust.
     tilt_lag_s_N2: 4.0
