@@ -67,6 +67,11 @@ DISCOVERY_S = 2.0
 RT_PRIORITY = 10
 #: Default of the stall watchdog: the source's sim time has not advanced for this long (s).
 STALL_TIMEOUT_S = 5.0
+#: After a node died, how long the recorder may take to write what it has and close the bag
+#: once the loop has stopped (s): running below the loop's priority it can lag by seconds of
+#: messages, and killed it leaves a bag only `airship-sil recover` reads (2026-12-21: once in
+#: a test, at 1.5 s).
+RECORDER_CLOSE_S = 10.0
 #: Domain ids the runner picks from when none is given (tests use 100-219).
 DEFAULT_DOMAIN_IDS = range(1, 100)
 #: The range of ROS domain ids that Fast DDS can turn into ports.
@@ -357,7 +362,9 @@ class Graph:
         owner = self.processes.get(self.clock_owner) if self.clock_owner else None
         dead = self.failed()
         if dead is not None:
-            self.stop(grace_s=1.5)
+            loop = [p for name, p in self.processes.items() if name != 'recorder']
+            self.killed += self._signal(loop, grace_s=1.5)
+            self.stop(grace_s=RECORDER_CLOSE_S)            # the recorder, last
             code = dead.popen.returncode
             if code == 2:                      # it refused its parameters or the domain
                 raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)

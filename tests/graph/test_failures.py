@@ -49,8 +49,9 @@ def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> No
     killed = time.monotonic()
     with pytest.raises(GraphError, match='node controller exited with code -9') as error:
         graph.wait(timeout_s=60)
-    assert time.monotonic() - killed <= 2.5           # 2 s to stop, plus one 50 ms poll
+    assert time.monotonic() - killed <= 12.0          # the loop 1.5 s, the recorder's close 10 s
     assert all(process.popen.poll() is not None for process in graph.processes.values())
+    assert 'recorder' not in graph.killed             # it closed the bag itself
     assert 'the last line of its log' in str(error.value) and '\n' not in str(error.value)
     with Reader(graph.directory / 'bag') as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
