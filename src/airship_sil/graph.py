@@ -67,10 +67,10 @@ DISCOVERY_S = 2.0
 RT_PRIORITY = 10
 #: Default of the stall watchdog: the source's sim time has not advanced for this long (s).
 STALL_TIMEOUT_S = 5.0
-#: After a node died, how long the recorder may take to write what it has and close the bag
-#: once the loop has stopped (s): running below the loop's priority it can lag by seconds of
-#: messages, and killed it leaves a bag only `airship-sil recover` reads (2026-12-21: once in
-#: a test, at 1.5 s).
+#: When the graph is stopped early (a node died, a stall, a timeout), how long the recorder may
+#: take to write what it has and close the bag once the loop has stopped (s): running below the
+#: loop's priority it can lag by seconds of messages, and killed it leaves a bag only
+#: `airship-sil recover` reads (2026-12-21: once in a test, at 1.5 s).
 RECORDER_CLOSE_S = 10.0
 #: Domain ids the runner picks from when none is given (tests use 100-219).
 DEFAULT_DOMAIN_IDS = range(1, 100)
@@ -362,9 +362,7 @@ class Graph:
         owner = self.processes.get(self.clock_owner) if self.clock_owner else None
         dead = self.failed()
         if dead is not None:
-            loop = [p for name, p in self.processes.items() if name != 'recorder']
-            self.killed += self._signal(loop, grace_s=1.5)
-            self.stop(grace_s=RECORDER_CLOSE_S)            # the recorder, last
+            self.stop(grace_s=1.5)
             code = dead.popen.returncode
             if code == 2:                      # it refused its parameters or the domain
                 raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
@@ -411,17 +409,25 @@ class Graph:
         """After the last step: stop the loop, then the recorder (it writes what it has left
         and closes the bag); a process that has not stopped within its grace is killed and
         named in `killed`."""
-        loop = [p for name, p in self.processes.items() if name != 'recorder']
-        self.killed += self._signal(loop, grace_s=15.0)   # they wait for the recorder's acks
-        if 'recorder' in self.processes:
-            self.killed += self._signal([self.processes['recorder']], grace_s=20.0)
+        self._stop_loop_then_recorder(loop_grace_s=15.0,   # they wait for the recorder's acks
+                                      recorder_grace_s=20.0)
 
     def stop(self, grace_s: float = 1.5) -> None:
-        """Stop every process still running: SIGINT, then SIGKILL after `grace_s`."""
-        self.killed += self._signal(list(self.processes.values()), grace_s)
+        """Stop every process still running (a node died, a stall, a timeout): the loop gets
+        `grace_s`, then the recorder RECORDER_CLOSE_S to close the bag."""
+        self._stop_loop_then_recorder(grace_s, RECORDER_CLOSE_S)
         if self.listener is not None:
             self.listener.close()
             self.listener = None
+
+    def _stop_loop_then_recorder(self, loop_grace_s: float, recorder_grace_s: float) -> None:
+        """SIGINT to the loop's processes, SIGKILL to those left after `loop_grace_s` (s); then
+        the same to the recorder with `recorder_grace_s`, so that it writes the loop's last
+        messages and closes the bag. Those killed are named in `killed`."""
+        loop = [p for name, p in self.processes.items() if name != 'recorder']
+        self.killed += self._signal(loop, loop_grace_s)
+        if 'recorder' in self.processes:
+            self.killed += self._signal([self.processes['recorder']], recorder_grace_s)
 
     @staticmethod
     def _signal(processes: list[NodeProcess], grace_s: float) -> list[str]:
