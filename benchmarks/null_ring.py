@@ -15,7 +15,9 @@ from typing import Any, NoReturn
 import numpy as np
 
 from airship_msgs import contract
+from airship_runtime.bus import LocalBus
 from airship_runtime.ros import NodeRuntime, run
+from airship_runtime.topology import topology
 
 ZEROS = np.zeros(6)
 #: What each topic carries in the ring: constant arrays of the contract's shapes.
@@ -54,19 +56,19 @@ class IdentityStep:
         return {}
 
 
-def node(name: str, steps: int) -> NodeRuntime:
+def node(name: str, steps: int, bus: LocalBus | None) -> NodeRuntime:
     def make(settings: dict[str, Any]) -> IdentityStep:
-        from airship_runtime.topology import topology
         return IdentityStep(topology('simulator').node(name).outputs,
                             steps if name == 'simulator' else 0)
-    return NodeRuntime(name, make)
+    return NodeRuntime(name, make, bus)
 
 
 def main() -> NoReturn:
     role, steps = sys.argv[1], int(sys.argv[2])
     names = (['observer', 'controller', 'trajectory_generator', 'simulator'] if role == 'composed'
              else [role])
-    run(lambda: [node(name, steps) for name in names], sys.argv)
+    bus = LocalBus(names) if role == 'composed' else None     # as airship_sil.compose
+    run(lambda: [node(name, steps, bus) for name in names], sys.argv, bus)
 
 
 if __name__ == '__main__':

@@ -20,6 +20,7 @@ import rclpy
 from airship_msgs.codec import CodecError, message_class, stamp_ns
 from airship_msgs.contract import Qos
 from rclpy.duration import Duration
+from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -27,15 +28,14 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from airship_msgs import contract, convert
+from airship_runtime.bus import LocalBus
 from airship_runtime.join import STALL_REPORT_S, Joiner
 from airship_runtime.scheduling import request_rt_priority, scheduling
 from airship_runtime.step import ConfigError, Step, exit_process, message_kind
-from airship_runtime.topology import SOURCES, Topology, topology
+from airship_runtime.topology import RECORDER, SOURCES, Topology, topology
 
 #: Parameters that rclpy declares on every node; they are not the step's.
 ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
-#: The recorder's node name (it reads every topic; see `Topology.recorded`).
-RECORDER = 'recorder'
 #: How often a node reports on /diagnostics, in stamp time (ns).
 DIAGNOSTICS_PERIOD_NS = 1_000_000_000
 #: The watchdog's safe output is sent this often (s).
@@ -87,12 +87,14 @@ def graph_topology(settings: dict[str, Any]) -> Topology:
 
 
 class Diagnostics:
-    """One node's /diagnostics: a DiagnosticArray with its status, at most once a period."""
+    """One node's /diagnostics: a DiagnosticArray with its status, at most once a period, on
+    the middleware and to the readers in its process (`bus`)."""
 
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, bus: LocalBus | None = None) -> None:
         self._name = node.get_fully_qualified_name()
         self._publisher = node.create_publisher(message_class(convert.DIAGNOSTICS_TYPE),
                                                 contract.DIAGNOSTICS.name, 10)
+        self._bus = bus
         self._last: int | None = None
 
     def due(self, stamp: int) -> bool:
@@ -101,12 +103,17 @@ class Diagnostics:
     def publish(self, stamp: int, values: dict[str, object], level: int = 0,
                 message: str = 'ok') -> None:
         self._last = stamp
-        self._publisher.publish(convert.encode_diagnostics(stamp, self._name, values, level, message))
+        self._send(convert.encode_diagnostics(stamp, self._name, values, level, message))
 
     def announce_ready(self) -> None:
         """The contract.READY_STATUS, stamped 0 (before the clock); the period is not touched."""
-        self._publisher.publish(
-            convert.encode_diagnostics(0, self._name, {}, 0, contract.READY_STATUS))
+        self._send(convert.encode_diagnostics(0, self._name, {}, 0, contract.READY_STATUS))
+
+    def _send(self, data: bytes) -> None:
+        self._publisher.publish(data)
+        if self._bus is not None:
+            self._bus.publish(contract.DIAGNOSTICS.name, data)
+            self._bus.drain()
 
 
 def unmatched(expected: Sequence[tuple[Any, str, int | None]], domain_id: int) -> list[str]:
@@ -157,10 +164,13 @@ class NodeRuntime(Node):
 
     It subscribes to its inputs only once its outputs have matched their readers (so the first
     message is never lost), starts a source's clock once its inputs have matched their writers
-    too, and counts inputs that do not decode or are rejected, per topic and reason.
+    too, and counts inputs that do not decode or are rejected, per topic and reason. With a
+    `bus` (nodes composed in one process), a topic written inside the process reaches the
+    readers there through it, and the middleware only the readers outside.
     """
 
-    def __init__(self, name: str, make_step: Callable[[dict[str, Any]], Step]) -> None:
+    def __init__(self, name: str, make_step: Callable[[dict[str, Any]], Step],
+                 bus: LocalBus | None = None) -> None:
         super().__init__(name, namespace=contract.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True)
         settings = node_parameters(self)
@@ -178,15 +188,23 @@ class NodeRuntime(Node):
         kind = message_kind(self.step_function)
         self._codecs = {topic.name: convert.topic_codec(topic, kind)
                         for topic in (*self.spec.outputs, *(i.topic for i in self.spec.inputs))}
+        self.bus = bus
         qos = ros_qos(contract.OUTPUT_QOS)
-        self._outputs = [(topic.name, self.create_publisher(message_class(topic.type_name),
-                                                              topic.name, qos))
-                         for topic in self.spec.outputs]
+        #: Readers of each output through the middleware (outside the process, with a bus),
+        #: kept by the publishers' matched events.
+        self._outside_readers: dict[str, int] = {}
+        self._outputs = [(topic.name, self.create_publisher(
+            message_class(topic.type_name), topic.name, qos,
+            event_callbacks=PublisherEventCallbacks(matched=lambda info, name=topic.name:
+                                                    self._on_matched(name, info))))
+            for topic in self.spec.outputs]
+        self._count_outside_readers()
+        inside = bus.nodes if bus is not None else frozenset()
         #: The start barrier: (endpoint, kind, how many it must match), from the topology.
         self._expected: list[tuple[Any, str, int | None]] = [
-            (publisher, 'subscriptions', self.topology.readers(topic))
+            (publisher, 'subscriptions', self.topology.readers(topic, besides=inside))
             for topic, (_, publisher) in zip(self.spec.outputs, self._outputs)]
-        self.diagnostics = Diagnostics(self)
+        self.diagnostics = Diagnostics(self, bus)
         self.finished = Future()
         self.rejected: dict[str, int] = {}
         self._rejected_reported: dict[str, int] = {}
@@ -209,15 +227,15 @@ class NodeRuntime(Node):
                                if spec is not self.spec}
             if self.topology.recorded:
                 self._not_ready.add(f'{contract.NAMESPACE}/{RECORDER}')
-            self._readiness = self.create_subscription(
-                message_class(convert.DIAGNOSTICS_TYPE), contract.DIAGNOSTICS.name,
-                self._on_readiness, 50, raw=True)
+            self._readiness = self._input(contract.DIAGNOSTICS, self._on_readiness, 50)
         self._barrier = self.create_timer(0.01, self._poll_barrier)
         self._barrier_polls = 0
         if watchdog_s > 0.0:
             self._watchdog_s = float(watchdog_s)
             self.create_timer(SAFE_PERIOD_S, self._watchdog)
-        if not self.topology.newest_wins:
+        if not self.topology.newest_wins and not all(
+                bus is not None and bus.carries(self.topology.writer_names(item.topic.name))
+                for item in self.spec.inputs):       # the bus never keeps a node waiting
             self.create_timer(STALL_REPORT_S / 2, self._report_stall)
 
     # --- start --------------------------------------------------------------------------------
@@ -234,6 +252,8 @@ class NodeRuntime(Node):
                 self._not_ready.discard(name)
 
     def _poll_barrier(self) -> None:
+        if self._barrier is None:        # a call the executor had queued before the timer went
+            return
         missing = self._missing()
         if missing:
             self._barrier_polls += 1
@@ -245,8 +265,13 @@ class NodeRuntime(Node):
             self._subscribe('same')
             return                                   # and those inputs find their writers
         self.destroy_timer(self._barrier)
+        self._barrier = None
+        self._count_outside_readers()
         if self.spec.is_source:
-            self.destroy_subscription(self._readiness)
+            if self._readiness is None:
+                self.bus.unsubscribe(contract.DIAGNOSTICS.name, self._on_readiness)
+            else:
+                self.destroy_subscription(self._readiness)
             self._start_clock()
         else:
             self._ready = ReadyAnnouncer(self, self.diagnostics)
@@ -255,12 +280,28 @@ class NodeRuntime(Node):
         for item in self.spec.inputs:
             if item.join != join:
                 continue
-            subscription = self.create_subscription(
-                message_class(item.topic.type_name), item.topic.name,
-                lambda data, name=item.topic.name: self._on_input(name, data),
-                ros_qos(item.qos), raw=True)
-            self._expected.append((subscription, 'publishers',
-                                   self.topology.required_writers(item.topic)))
+            subscription = self._input(item.topic, lambda data, name=item.topic.name:
+                                       self._on_input(name, data), ros_qos(item.qos))
+            if subscription is not None:
+                self._expected.append((subscription, 'publishers',
+                                       self.topology.required_writers(item.topic)))
+
+    def _input(self, topic: contract.Topic, reader: Callable[[bytes], None],
+               qos: QoSProfile | int) -> Any:
+        """Read `topic` (raw CDR): from the bus if every writer is in this process (None), else
+        through a subscription (returned)."""
+        if self.bus is not None and self.bus.carries(self.topology.writer_names(topic.name)):
+            self.bus.subscribe(topic.name, reader)
+            return None
+        return self.create_subscription(message_class(topic.type_name), topic.name, reader,
+                                        qos, raw=True)
+
+    def _count_outside_readers(self) -> None:
+        self._outside_readers = {topic: publisher.get_subscription_count()
+                                 for topic, publisher in self._outputs}
+
+    def _on_matched(self, topic: str, info: QoSPublisherMatchedInfo) -> None:
+        self._outside_readers[topic] = info.current_count
 
     def _start_clock(self) -> None:
         self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
@@ -299,6 +340,12 @@ class NodeRuntime(Node):
             self.missed_deadlines += 1
         self._run(*self.joiner.source_step())
 
+    def halt(self) -> None:
+        """Step no more (the process stops; composed, its recorder still writes what is
+        queued)."""
+        if not self.finished.done():
+            self.finished.set_result(self.steps)
+
     def _run(self, stamp: int, inputs: dict[str, Any]) -> None:
         if self.finished.done():
             return
@@ -323,17 +370,27 @@ class NodeRuntime(Node):
             self._report(stamp)
         if self._prepare is not None:           # while the next inputs are on their way
             self._prepare()
+        if self.bus is not None:
+            self.bus.drain()
 
     def _publish(self, stamp: int, outputs: dict[str, Any]) -> None:
+        """Encode each output that someone reads; to the middleware's readers, then queued for
+        those in the process (the caller drains the bus)."""
         if self.realtime:
             self._published_at[stamp] = time.monotonic()
             self._published_at.pop(stamp - 100 * self.step_function.period_ns, None)
+        bus = self.bus
         for topic, publisher in self._outputs:
             value = outputs.get(topic)
-            if value is None or publisher.get_subscription_count() == 0:
+            outside = self._outside_readers[topic]
+            inside = bus is not None and bus.has_readers(topic)
+            if value is None or not (outside or inside):
                 continue                      # nobody reads it now: not worth encoding
-            publisher.publish(value if isinstance(value, bytes)
-                              else self._codecs[topic].encode(stamp, value))
+            data = value if isinstance(value, bytes) else self._codecs[topic].encode(stamp, value)
+            if outside:
+                publisher.publish(data)
+            if inside:
+                bus.publish(topic, data)
 
     def _watchdog(self) -> None:
         silent_s = time.monotonic() - self._last_step_wall
@@ -341,6 +398,8 @@ class NodeRuntime(Node):
             return
         now = time.time_ns()
         self._publish(now, self.step_function.safe_outputs())
+        if self.bus is not None:
+            self.bus.drain()
         entering = not self.safe
         self.safe = True
         if entering:
@@ -401,14 +460,17 @@ def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
             publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
 
 
-def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None) -> NoReturn:
+def run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None = None,
+        bus: LocalBus | None = None) -> NoReturn:
     """The life of a node process: the scheduler asked for (`request_rt_priority`), initialise
     rclpy, build the nodes and spin them on one EventsExecutor until SIGINT, SIGTERM or a node's
-    `finished` future (exit code 0). Configuration errors are one line on stderr and exit code 2."""
-    exit_process(_run(build, args))
+    `finished` future (exit code 0). Configuration errors are one line on stderr and exit code 2.
+    `bus`: the nodes' intra-process delivery, whose drains the executor resumes."""
+    exit_process(_run(build, args, bus))
 
 
-def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None) -> int:
+def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None,
+         bus: LocalBus | None) -> int:
     try:
         refused = request_rt_priority()
     except ConfigError as exc:
@@ -430,15 +492,28 @@ def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None) -> int
         if refused:
             nodes[0].get_logger().warning(refused)
         executor = EventsExecutor()
+        failures: list[BaseException] = []
+        if bus is not None:                  # a drain goes on after the events queued meanwhile
+            def resume() -> None:
+                try:
+                    bus.drain()
+                except BaseException as exc:            # a Task would keep it to itself
+                    failures.append(exc)
+                    request_stop('error')
+            bus.wake = lambda: executor.create_task(resume)
+        nodes[0].create_timer(0.1, lambda: None)        # lets Python run the signal handler
         for node in nodes:
             finished = getattr(node, 'finished', None)
             if finished is not None:
                 finished.add_done_callback(lambda _: request_stop('finished'))
             executor.add_node(node)
-            node.create_timer(0.1, lambda: None)        # lets Python run the signal handler
         while not stop.done():        # with a timeout: the EventsExecutor of the wheels stalls
             executor.spin_until_future_complete(stop, timeout_sec=1.0)   # timers without one
+        if failures:
+            raise failures[0]
         nodes[0].get_logger().info(f'stopping ({stop.result()})')
+        for node in nodes:
+            getattr(node, 'halt', lambda: None)()
         for node in nodes:
             before_exit = getattr(node, 'before_exit', None)
             if before_exit is not None:

@@ -19,6 +19,8 @@ from airship_msgs import contract
 Join = Literal['same', 'previous']
 Source = Literal['simulator', 'replay', 'telemetry']
 SOURCES: tuple[Source, ...] = ('simulator', 'replay', 'telemetry')
+#: The recorder's node name (it reads every topic; see `Topology.recorded`).
+RECORDER = 'recorder'
 
 
 @dataclass(frozen=True)
@@ -68,10 +70,12 @@ class Topology:
                 return spec
         raise KeyError(f'no node {name!r} in this graph; nodes: {[s.name for s in self.nodes]}')
 
-    def readers(self, topic: Topic) -> int:
-        """Subscriptions to `topic` inside the graph (the recorder's included)."""
-        return (sum(any(item.topic == topic for item in spec.inputs) for spec in self.nodes)
-                + int(self.recorded))
+    def readers(self, topic: Topic, besides: frozenset[str] = frozenset()) -> int:
+        """Subscriptions to `topic` inside the graph (the recorder's included) by nodes not
+        named in `besides`."""
+        return (sum(any(item.topic == topic for item in spec.inputs) for spec in self.nodes
+                    if spec.name not in besides)
+                + int(self.recorded and RECORDER not in besides))
 
     def writers(self, topic: Topic) -> int:
         """Publishers of `topic` inside the graph."""
@@ -83,7 +87,10 @@ class Topology:
         return None if topic in self.external else self.writers(topic)
 
     def writer_names(self, topic_name: str) -> tuple[str, ...]:
-        """The nodes that publish the topic named `topic_name` (as in the specs)."""
+        """The nodes that publish the topic named `topic_name` (as in the specs; every node,
+        the recorder included, publishes /diagnostics)."""
+        if topic_name == contract.DIAGNOSTICS.name:
+            return (*(spec.name for spec in self.nodes), *((RECORDER,) if self.recorded else ()))
         return tuple(spec.name for spec in self.nodes if any(t.name == topic_name for t in spec.outputs))
 
     @property

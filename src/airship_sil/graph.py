@@ -44,6 +44,8 @@ TELEMETRY_NODES = ('observer', 'controller', 'trajectory_generator')
 REPLAY_NODES = ('observer', 'controller', 'trajectory_generator', 'replay')
 COMPOSED = 'loop'                         #: the process name of the composed loop
 COMPOSED_MODULE = 'airship_sil.compose'
+#: The composed loop's option that composes the recorder in with it.
+WITH_RECORDER = '--recorder'
 
 
 _PR_SET_PDEATHSIG = 1
@@ -243,12 +245,12 @@ class Graph:
         self._sim_time: str | None = None
         self._armed = False
 
-    def _start(self, name: str, module: str) -> None:
+    def _start(self, name: str, module: str, options: tuple[str, ...] = ()) -> None:
         log_path = self.directory / 'logs' / f'{name}.log'
         log_path.parent.mkdir(parents=True, exist_ok=True)
         with log_path.open('wb') as log:
             popen = subprocess.Popen(
-                [sys.executable, '-m', module, '--ros-args', '--params-file',
+                [sys.executable, '-m', module, *options, '--ros-args', '--params-file',
                  str(self.parameters_path)],
                 stdout=log, stderr=subprocess.STDOUT, env=self._environment_of(name),
                 start_new_session=True,          # the runner alone decides when they stop
@@ -266,7 +268,11 @@ class Graph:
         command, runs one real-time priority above the loop, and the recorder, off the command's
         path, one below: the loop then never waits for it, and it has the rest of the cores. In
         lockstep the loops (two at once) would take every core, so all share one priority and
-        the recorder keeps up."""
+        the recorder keeps up. A composed loop in lockstep never waits for another process, so
+        it gains nothing from the priority and would leave the runner (SCHED_OTHER, which
+        watches its progress) nothing of a core: it runs on the default scheduler."""
+        if name == COMPOSED and not self._paced_by_wall_clock:
+            return {**self.environment, RT_PRIORITY_ENV: '0'}
         if not self.rt_priority or not self._paced_by_wall_clock:
             return self.environment
         if name == 'recorder':
@@ -274,6 +280,11 @@ class Graph:
         if name == self.source:
             return {**self.environment, RT_PRIORITY_ENV: str(min(99, self.rt_priority + 1))}
         return self.environment
+
+    @property
+    def asks_rt_priority(self) -> bool:
+        """Whether any of the graph's processes asks for a real-time priority."""
+        return any(int(self._environment_of(name)[RT_PRIORITY_ENV]) for name in self.processes)
 
     @functools.cached_property
     def _paced_by_wall_clock(self) -> bool:
@@ -294,7 +305,7 @@ class Graph:
 
     def _launch(self) -> None:
         """Start the processes."""
-        if self.record:
+        if self.record and self._bag_holder == 'recorder':
             self._start('recorder', NODE_MODULES['recorder'])
         if self.telemetry:                         # the vehicle outside takes the simulator's place
             for name in TELEMETRY_NODES:
@@ -302,8 +313,8 @@ class Graph:
         elif self.replay:                          # a bag takes the simulator's place
             for name in REPLAY_NODES:
                 self._start(name, NODE_MODULES[name])
-        elif self.compose:
-            self._start(COMPOSED, COMPOSED_MODULE)
+        elif self.compose:                         # the recorder composed in
+            self._start(COMPOSED, COMPOSED_MODULE, (WITH_RECORDER,) if self.record else ())
         else:
             for name in LOOP_NODES:
                 self._start(name, NODE_MODULES[name])
@@ -382,7 +393,7 @@ class Graph:
                 # wait for acknowledgements that never come: the loop is killed, the
                 # recorder stopped (it closes the bag).
                 for process in self.processes.values():
-                    if process.name != 'recorder' and process.popen.poll() is None:
+                    if process.name != self._bag_holder and process.popen.poll() is None:
                         process.popen.kill()
                         process.popen.wait()
                 self.stop(grace_s=1.5)
@@ -424,10 +435,16 @@ class Graph:
         """SIGINT to the loop's processes, SIGKILL to those left after `loop_grace_s` (s); then
         the same to the recorder with `recorder_grace_s`, so that it writes the loop's last
         messages and closes the bag. Those killed are named in `killed`."""
-        loop = [p for name, p in self.processes.items() if name != 'recorder']
+        loop = [p for name, p in self.processes.items() if name != self._bag_holder]
         self.killed += self._signal(loop, loop_grace_s)
-        if 'recorder' in self.processes:
-            self.killed += self._signal([self.processes['recorder']], recorder_grace_s)
+        if self._bag_holder in self.processes:
+            self.killed += self._signal([self.processes[self._bag_holder]], recorder_grace_s)
+
+    @property
+    def _bag_holder(self) -> str:
+        """The process whose recorder writes the bag: the recorder's, or the composed loop's."""
+        composed_loop = self.compose and not (self.telemetry or self.replay)
+        return COMPOSED if composed_loop and self.record else 'recorder'
 
     @staticmethod
     def _signal(processes: list[NodeProcess], grace_s: float) -> list[str]:

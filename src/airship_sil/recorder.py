@@ -12,7 +12,8 @@ Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `odom
 scenario, seed and controller of the run) and the graph parameters of the runtime, from which
 it knows how many writers each topic has. Once it has matched them all it announces that it is
 ready (contract.READY_STATUS), and the source starts the clock only then: the bag misses
-nothing of the first step.
+nothing of the first step. Composed with the loop (`airship_sil.compose`), it reads the topics
+written in its process from their bus (`airship_runtime.bus`), the same bytes.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 
 from airship_msgs import contract
+from airship_runtime.bus import LocalBus
 from airship_runtime.ros import (
     GRAPH_PARAMETERS,
     Diagnostics,
@@ -45,9 +47,10 @@ from airship_sil.bag import RUN_METADATA_FILE, RUN_METADATA_KEY, BagWriter
 
 
 class RecorderNode(Node):
-    """Subscribes every contract topic (raw) and writes what arrives."""
+    """Subscribes every contract topic (raw; from `bus` those written in its process) and writes
+    what arrives."""
 
-    def __init__(self) -> None:
+    def __init__(self, bus: LocalBus | None = None) -> None:
         super().__init__('recorder', namespace=contract.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True)
         self.settings = node_parameters(self)
@@ -77,6 +80,9 @@ class RecorderNode(Node):
                                 if key in self.settings})
         self._expected = []
         for name, topic in topics.items():
+            if bus is not None and bus.carries(graph.writer_names(topic.name)):
+                bus.subscribe(topic.name, lambda cdr, name=name: self._on_message(name, cdr))
+                continue
             qos = odometry_qos if topic is contract.ODOM and not odometry_qos.reliable else (
                 contract.RECORDER_QOS)
             subscription = self.create_subscription(
@@ -86,16 +92,19 @@ class RecorderNode(Node):
                     message_lost=lambda info, name=name: self._on_lost(name, info)))
             if topic is not contract.DIAGNOSTICS:
                 self._expected.append((subscription, 'publishers', graph.required_writers(topic)))
-        self._diagnostics = Diagnostics(self)
+        self._diagnostics = Diagnostics(self, bus)
         self._ready: ReadyAnnouncer | None = None
         self._barrier = self.create_timer(0.01, self._poll_barrier)
         self._idle_flush_s = float(self.settings.get('idle_flush_s', 0.25))
-        if self._idle_flush_s > 0.0:
+        if self._idle_flush_s > 0.0 and self._expected:   # composed, it shares the loop's fate
             self.create_timer(self._idle_flush_s, self._flush_when_idle)
 
     def _poll_barrier(self) -> None:
+        if self._barrier is None:        # a call the executor had queued before the timer went
+            return
         if not unmatched(self._expected, self.context.get_domain_id()):
             self.destroy_timer(self._barrier)
+            self._barrier = None
             self._ready = ReadyAnnouncer(self, self._diagnostics)
 
     def _flush_when_idle(self) -> None:
