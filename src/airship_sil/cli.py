@@ -163,7 +163,7 @@ class GraphFlight:
         parameters = parameter_file(directory / 'ros_parameters.yaml', graph_parameters(
             args.scenario, scenario, observer_config, controller_config, self.bag,
             realtime=args.realtime))
-        self.graph = Graph(directory, parameters, domain_id, compose=args.compose,
+        self.graph = Graph(directory, parameters, domain_id, compose=not args.multi_process,
                            stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority)
         self._progress = progress
         self._task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
@@ -196,7 +196,7 @@ class GraphFlight:
                                      if key in simulator}
         refused = [node for node, scheduler in node_scheduling(log).get('scheduling', {}).items()
                    if scheduler == 'SCHED_OTHER']
-        if self.graph.rt_priority and refused:
+        if self.graph.asks_rt_priority and refused:
             print(f'note: {", ".join(refused)} ran without real-time priority, refused (the '
                   f'reason is in {self.graph.directory / "logs"})', file=sys.stderr)
         return log
@@ -682,8 +682,9 @@ def build_parser() -> argparse.ArgumentParser:
     closed_loop = commands.add_parser('run', help='fly a scenario closed loop with SMC and/or USMC')
     closed_loop.add_argument('--in-process', action='store_true',
                              help='run the cores in this process (no ROS), as the graph would')
-    closed_loop.add_argument('--compose', action='store_true',
-                             help='the four nodes of the loop in one process (EventsExecutor)')
+    closed_loop.add_argument('--multi-process', action='store_true',
+                             help='one process per node, the recorder too (default: the loop '
+                                  'and its recorder composed in one process)')
     closed_loop.add_argument('--realtime', action='store_true',
                              help='pace the simulator by the wall clock (default: lockstep)')
     closed_loop.add_argument('--domain-id', type=domain_id,

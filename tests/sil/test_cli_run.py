@@ -60,7 +60,7 @@ def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> No
 def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path, domain_ids,
                                                                  expected_scheduling: str) -> None:
     out = tmp_path / 'graph'
-    result = airship_sil('run', '--controller', 'smc', '--duration', '1', '--out', str(out),
+    result = airship_sil('run', '--multi-process', '--controller', 'smc', '--duration', '1', '--out', str(out),
                          '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
                          timeout_s=400)
     assert result.returncode == 0, result.stderr
@@ -112,7 +112,10 @@ def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path
     domains = re.findall(r'(SMC|USMC) on ROS domain (\d+)', result.stderr)
     assert {kind for kind, _ in domains} == {'SMC', 'USMC'}, result.stderr
     assert len({domain for _, domain in domains}) == 2
-    smc, usmc = (_flight_interval(out / kind / 'logs' / 'simulator.log') for kind in ('smc', 'usmc'))
+    # composed (the default): the loop and its recorder in one process, on the default scheduler
+    assert {path.stem for path in (out / 'smc' / 'logs').glob('*.log')} == {'loop'}
+    assert 'without real-time priority' not in result.stderr
+    smc, usmc = (_flight_interval(out / kind / 'logs' / 'loop.log') for kind in ('smc', 'usmc'))
     assert smc[0] < usmc[1] and usmc[0] < smc[1]                 # the two flights overlap
     scenario = load_scenario('paper', duration_s=8.0)
     metrics = read_strict_json(out / 'metrics.json')['controllers']
@@ -127,7 +130,7 @@ def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path
 def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_clock_above_the_loop(
         tmp_path: Path, domain_ids, expected_scheduling: str) -> None:
     out = tmp_path / 'realtime'
-    result = airship_sil('run', '--realtime', '--controller', 'usmc', '--duration', '2', '--out',
+    result = airship_sil('run', '--multi-process', '--realtime', '--controller', 'usmc', '--duration', '2', '--out',
                          str(out), '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
                          timeout_s=400)
     assert result.returncode == 0, result.stderr
