@@ -378,8 +378,8 @@ class Graph:
             if code == 2:                      # it refused its parameters or the domain
                 raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
             raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
-                             f'stopped; {disk_full_note(self.directory)}the last line of its '
-                             f'log {dead.log_path}: {dead.error_line()}')
+                             f'stopped; {disk_full_note(self.directory)}{self._unclosed_bag_note()}'
+                             f'the last line of its log {dead.log_path}: {dead.error_line()}')
         if self.listener is not None and self.source is not None:
             self.listener.poll(timeout_s=0.0, callbacks=50)
             source = self.listener.recent(self.source, 2 * STALL_REPORT_S)
@@ -439,6 +439,13 @@ class Graph:
         self.killed += self._signal(loop, loop_grace_s)
         if self._bag_holder in self.processes:
             self.killed += self._signal([self.processes[self._bag_holder]], recorder_grace_s)
+
+    def _unclosed_bag_note(self) -> str:
+        """'its bag was not closed: ...; ' when the recorder died before closing the bag."""
+        bag = self.directory / 'bag'
+        if not self.record or (bag / 'metadata.yaml').exists() or not bag.exists():
+            return ''
+        return f'its bag was not closed (`airship-sil recover {bag}` rescues its messages); '
 
     @property
     def _bag_holder(self) -> str:

@@ -58,6 +58,28 @@ def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> No
     assert counts[contract.ODOM.resolved()] >= 500     # at least the first second
 
 
+def test_a_composed_loop_killed_with_its_recorder_names_the_unclosed_bag_and_recover_reads_it(
+        start_graph, tmp_path) -> None:
+    """Composed, the recorder shares the loop's process: killed together, the bag has no
+    metadata, and the error says how to rescue it."""
+    graph = start_graph('killed_composed', duration_s=30.0, compose=True)
+    listener = GraphListener(graph.domain_id, clock=True)
+    try:
+        wait_for_sim_time(graph, listener, 2.0)
+    finally:
+        listener.close()
+    assert set(graph.processes) == {graph_module.COMPOSED}      # the recorder is inside it
+    graph.processes[graph_module.COMPOSED].popen.kill()
+    with pytest.raises(GraphError, match='node loop exited with code -9') as error:
+        graph.wait(timeout_s=60)
+    bag = graph.directory / 'bag'
+    assert f'its bag was not closed (`airship-sil recover {bag}`' in str(error.value)
+    recovery = recover(bag, tmp_path / 'recovered')
+    flushed_steps = 1.0 / 0.002                    # the flushes of at least its first second
+    assert recovery.messages[contract.ODOM.resolved()] >= flushed_steps
+    assert recovery.messages[contract.CONTROLLER_STATE.resolved()] >= flushed_steps
+
+
 def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, tmp_path) -> None:
     """The loop is frozen first (SIGSTOP) so that what was published before the kill is known
     exactly and has reached the recorder; the idle flush is off, so what the recorder holds in
