@@ -80,6 +80,27 @@ def test_a_composed_loop_killed_with_its_recorder_names_the_unclosed_bag_and_rec
     assert recovery.messages[contract.CONTROLLER_STATE.resolved()] >= flushed_steps
 
 
+def test_a_tool_that_subscribes_mid_run_gets_the_composed_graphs_topics(start_graph) -> None:
+    """Composed, a topic goes through the middleware only while a reader outside the process is
+    matched (the publishers' matched events keep the count): one that comes late gets it."""
+    graph = start_graph('late_reader', duration_s=30.0, compose=True)
+    watcher = GraphListener(graph.domain_id)            # /diagnostics only, as the runner's
+    try:
+        deadline = time.monotonic() + 120
+        while float(watcher.status('simulator').get('sim_time_s', -1)) < 2.0:
+            assert time.monotonic() < deadline and graph.failed() is None, 'no progress'
+            watcher.poll(timeout_s=0.05, callbacks=50)
+    finally:
+        watcher.close()
+    late = GraphListener(graph.domain_id, clock=True)   # /clock had no reader until now
+    try:
+        wait_for_sim_time(graph, late, 4.0)
+    finally:
+        late.close()
+        graph.stop()
+    assert late.clock_ns >= 4e9
+
+
 def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, tmp_path) -> None:
     """The loop is frozen first (SIGSTOP) so that what was published before the kill is known
     exactly and has reached the recorder; the idle flush is off, so what the recorder holds in
