@@ -1,7 +1,8 @@
 """Lockstep steps per second of the node graph, against the null ring (the same runtime and
 topology with identity steps), all measured in one run; then the real-time mode over 60 s, four
 processes and the recorder. Everything twice: at the runner's real-time priority (SCHED_FIFO)
-and with the default scheduler.
+and with the default scheduler. At the runner's priority also the composed graph (its recorder
+composed in) in real time, as `airship-sil run --realtime` flies it.
 
 Figures go to benchmarks/results/graph.json. `python benchmarks/bench_graph.py [--steps N]`.
 """
@@ -81,10 +82,13 @@ def measure(root: Path, steps: int, domain: int, rt_priority: int) -> dict[str, 
     return rates
 
 
-def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int) -> dict[str, object]:
-    """Missed deadlines and command latency of `realtime_s` in real time, 4 processes, recorded."""
-    _, bag = graph_run(root / f'realtime-{rt_priority}', round(realtime_s / 0.002), compose=False,
-                       record=True, realtime=True, domain_id=domain, rt_priority=rt_priority)
+def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int,
+                     compose: bool = False) -> dict[str, object]:
+    """Missed deadlines and command latency of `realtime_s` in real time, recorded, 4 processes
+    (or composed)."""
+    _, bag = graph_run(root / f'realtime-{rt_priority}{"-composed" * compose}',
+                       round(realtime_s / 0.002), compose=compose, record=True, realtime=True,
+                       domain_id=domain, rt_priority=rt_priority)
     status = read_run(bag, {}).extra['diagnostics'].get('/airship/simulator', {})
     steps = int(status['step'])
     return {'duration_s': realtime_s, 'steps': steps,
@@ -109,6 +113,9 @@ def main() -> None:
             'multi_process_over_null_ring': rates['graph_multi_process'] / rates['null_ring_multi_process'],
             'real_time_factor': {name: rate * 0.002 for name, rate in rates.items()},
             'realtime': realtime_figures(root, args.realtime_s, domain, rt_priority)}
+        if rt_priority:
+            figures['schedulers'][label]['realtime_composed'] = realtime_figures(
+                root, args.realtime_s, domain, rt_priority, compose=True)
     fifo, other = (figures['schedulers'][label]['lockstep_steps_per_s'] for label in schedulers)
     figures['fifo_over_other'] = {name: fifo[name] / other[name] for name in fifo}
     figures['targets'] = {  # issue 8, at the runner's default
