@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader
 
@@ -20,6 +21,7 @@ from airship_sil.graph import RT_PRIORITY
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
 from airship_sil.rundir import strict_json
+from airship_sil.runlog import SIGNALS
 
 
 def airship_sil(*args: str, timeout_s: float) -> subprocess.CompletedProcess[str]:
@@ -53,7 +55,11 @@ def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> No
     assert parameters['observer']['ros__parameters']['alpha'] == 1.0
     record = json.loads((out / 'run.json').read_text())
     assert record['seed'] == 3 and record['revision'] != ''
-    assert (out / 'smc.npz').is_file() and (out / 'usmc.npz').is_file()
+    for kind in ('smc', 'usmc'):                  # every signal of every step, as flown
+        with np.load(out / f'{kind}.npz') as signals:
+            assert set(signals.files) == set(SIGNALS)
+            assert all(len(signals[name]) == 16_000 for name in SIGNALS)
+            assert np.isfinite(signals['true_eta']).all()
     assert 'cg_shift' not in result.stdout and 'aerodynamic_change' in result.stdout
 
 
