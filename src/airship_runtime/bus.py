@@ -15,6 +15,8 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable
 
+from airship_runtime.topology import Topology
+
 Reader = Callable[[bytes], None]
 #: The longest a drain keeps the executor's thread (s of wall time).
 DRAIN_BUDGET_S = 0.005
@@ -76,3 +78,9 @@ class LocalBus:
             self._draining = False
         if self._queue and self.wake is not None:
             self.wake()
+
+
+def on_bus(bus: LocalBus | None, topology: Topology, topic_name: str) -> bool:
+    """Whether a reader in this process gets the topic named `topic_name` from `bus` (every
+    writer of it in `topology` is in the process) rather than through the middleware."""
+    return bus is not None and bus.carries(topology.writer_names(topic_name))

@@ -28,7 +28,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from airship_msgs import contract, convert
-from airship_runtime.bus import LocalBus
+from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.join import STALL_REPORT_S, Joiner
 from airship_runtime.scheduling import request_rt_priority, scheduling
 from airship_runtime.step import ConfigError, Step, exit_process, message_kind
@@ -234,7 +234,7 @@ class NodeRuntime(Node):
             self._watchdog_s = float(watchdog_s)
             self.create_timer(SAFE_PERIOD_S, self._watchdog)
         if not self.topology.newest_wins and not all(
-                bus is not None and bus.carries(self.topology.writer_names(item.topic.name))
+                on_bus(bus, self.topology, item.topic.name)
                 for item in self.spec.inputs):       # the bus never keeps a node waiting
             self.create_timer(STALL_REPORT_S / 2, self._report_stall)
 
@@ -266,7 +266,7 @@ class NodeRuntime(Node):
             return                                   # and those inputs find their writers
         self.destroy_timer(self._barrier)
         self._barrier = None
-        self._count_outside_readers()
+        self._count_outside_readers()       # the matched events may trail the barrier's count
         if self.spec.is_source:
             if self._readiness is None:
                 self.bus.unsubscribe(contract.DIAGNOSTICS.name, self._on_readiness)
@@ -290,7 +290,7 @@ class NodeRuntime(Node):
                qos: QoSProfile | int) -> Any:
         """Read `topic` (raw CDR): from the bus if every writer is in this process (None), else
         through a subscription (returned)."""
-        if self.bus is not None and self.bus.carries(self.topology.writer_names(topic.name)):
+        if on_bus(self.bus, self.topology, topic.name):
             self.bus.subscribe(topic.name, reader)
             return None
         return self.create_subscription(message_class(topic.type_name), topic.name, reader,

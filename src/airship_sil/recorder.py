@@ -30,7 +30,7 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 
 from airship_msgs import contract
-from airship_runtime.bus import LocalBus
+from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.ros import (
     GRAPH_PARAMETERS,
     Diagnostics,
@@ -80,7 +80,7 @@ class RecorderNode(Node):
                                 if key in self.settings})
         self._expected = []
         for name, topic in topics.items():
-            if bus is not None and bus.carries(graph.writer_names(topic.name)):
+            if on_bus(bus, graph, topic.name):
                 bus.subscribe(topic.name, lambda cdr, name=name: self._on_message(name, cdr))
                 continue
             qos = odometry_qos if topic is contract.ODOM and not odometry_qos.reliable else (

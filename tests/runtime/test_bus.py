@@ -8,7 +8,7 @@ import pytest
 
 from airship_msgs import contract
 from airship_runtime import bus as bus_module
-from airship_runtime.bus import LocalBus
+from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.topology import RECORDER, topology
 
 LOOP = ('observer', 'controller', 'trajectory_generator', 'simulator')
@@ -77,6 +77,9 @@ def test_a_topic_is_carried_only_if_every_writer_is_in_the_process() -> None:
     assert composed.carries(recorded.writer_names(contract.DIAGNOSTICS.name))
     assert not LocalBus(LOOP).carries(recorded.writer_names(contract.DIAGNOSTICS.name))
     assert not composed.carries(())                  # written from outside (a vehicle)
+    assert on_bus(composed, recorded, contract.REFERENCE.name)
+    assert not on_bus(None, recorded, contract.REFERENCE.name)          # one node a process
+    assert not on_bus(composed, topology('telemetry'), contract.ODOM.name)   # from the vehicle
     assert not LocalBus(['observer']).carries(recorded.writer_names(contract.ACTUATORS.name))
     # The start barrier counts only the readers outside the process.
     assert recorded.readers(contract.ACTUATORS, besides=composed.nodes) == 0
