@@ -162,6 +162,25 @@ def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, ki
     assert state.controller == kind and list(state.saturated) == flags
 
 
+@pytest.mark.parametrize('type_name', sorted(convert.CODECS))
+def test_each_codec_template_is_a_neutral_message_that_any_reader_accepts(type_name: str) -> None:
+    """A codec runs both ways on its template when made (numba's first calls); the template is
+    a message a reader accepts (a unit rotation), and its arrays encode back to it (to the
+    round-off of a yaw through a rotation)."""
+    message_codec = convert.codec(type_name)
+    template = message_codec.layout.template
+    arrays = message_codec.decode(template)
+    again = message_codec.decode(message_codec.encode(0, arrays))
+    assert again.keys() == arrays.keys()
+    for name, values in arrays.items():
+        np.testing.assert_allclose(again[name], values, rtol=0, atol=1e-15)
+    message = deserialize_message(template, message_codec.message_class)
+    rotations = [getattr(message.pose.pose, 'orientation', None)] if hasattr(message, 'pose') else (
+        [point.transforms[0].rotation for point in getattr(message, 'points', [])])
+    for rotation in rotations:
+        assert (rotation.x, rotation.y, rotation.z, rotation.w) == (0.0, 0.0, 0.0, 1.0)
+
+
 def test_whole_topics_decode_in_one_call_like_single_messages() -> None:
     odometry = convert.topic_codec(contract.ODOM)
     rng = np.random.default_rng(4)

@@ -33,6 +33,9 @@ Arrays = dict[str, Any]
 NANOSECONDS = 1_000_000_000
 #: |q| may differ from 1 by this much in odometry that is accepted.
 QUATERNION_NORM_TOLERANCE = 1e-3
+#: The rotation of a prototype message (geometry_msgs/Quaternion's default), so that every
+#: codec's template decodes.
+IDENTITY_ROTATION = {'x': 0.0, 'y': 0.0, 'z': 0.0, 'w': 1.0}
 
 
 class Rejected(CodecError):
@@ -71,6 +74,10 @@ class MessageCodec:
     def __init__(self) -> None:
         self.message_class = message_class(self.type_name)
         self.layout = Layout(self.message_class, self.fields, self.prototype())
+        # Both ways once, on the template (a neutral message): numba loads the compiled frame
+        # conversions at their first call, 0.2-0.6 s that would otherwise fall into a run's
+        # first steps (in real time, 250 missed deadlines at the start).
+        self.encode(0, self.decode(self.layout.template))
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         """Write the message fields of one message from core arrays into `fields` (the
@@ -150,7 +157,8 @@ class OdometryCodec(MessageCodec):
               'angular': 'twist.twist.angular', 'twist_covariance': 'twist.covariance'}
 
     def prototype(self) -> dict[str, Any]:
-        return {'header': {'frame_id': ODOM_FRAME}, 'child_frame_id': BASE_LINK_FRAME}
+        return {'header': {'frame_id': ODOM_FRAME}, 'child_frame_id': BASE_LINK_FRAME,
+                'pose': {'pose': {'orientation': IDENTITY_ROTATION}}}
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         write_odometry_fields(np.asarray(arrays['eta'], dtype=float),
@@ -268,7 +276,8 @@ class ReferenceCodec(MessageCodec):
               'velocity': 'points.0.velocities.0', 'acceleration': 'points.0.accelerations.0'}
 
     def prototype(self) -> dict[str, Any]:
-        point = {'transforms': [{}], 'velocities': [{}], 'accelerations': [{}]}
+        point = {'transforms': [{'rotation': IDENTITY_ROTATION}], 'velocities': [{}],
+                 'accelerations': [{}]}
         return {'header': {'frame_id': ODOM_FRAME}, 'joint_names': [BASE_LINK_FRAME],
                 'points': [point]}
 
