@@ -15,7 +15,6 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-import numpy as np
 import rclpy
 from airship_msgs.codec import CodecError, message_class, stamp_ns
 from airship_msgs.contract import Qos
@@ -30,6 +29,7 @@ from rclpy.task import Future
 from airship_msgs import contract, convert
 from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.join import STALL_REPORT_S, Joiner
+from airship_runtime.latency import LatencyHistogram
 from airship_runtime.scheduling import request_rt_priority, scheduling
 from airship_runtime.step import ConfigError, Step, exit_process, message_kind
 from airship_runtime.topology import RECORDER, SOURCES, Topology, topology
@@ -214,7 +214,7 @@ class NodeRuntime(Node):
         self._subscriptions_made = False
         self.safe = False
         self._published_at: dict[int, float] = {}
-        self.latencies_s: list[float] = []
+        self.latencies = LatencyHistogram()
         self.missed_deadlines = 0
         # Inputs of the previous step close the loop's cycle: they are subscribed at once, the
         # others only once every output reaches its readers.
@@ -324,7 +324,7 @@ class NodeRuntime(Node):
         if self.realtime:                               # a source's input answers its step
             published_at = self._published_at.pop(stamp, None)
             if published_at is not None:
-                self.latencies_s.append(time.monotonic() - published_at)
+                self.latencies.add(time.monotonic() - published_at)
         for step_stamp, inputs in self.joiner.offer(topic, stamp, arrays):
             self._run(step_stamp, inputs)
 
@@ -426,11 +426,11 @@ class NodeRuntime(Node):
             'stale_inputs': self.joiner.overtaken, 'safe_command': self.safe,
             'scheduling': scheduling(), **self.step_function.status()}
         if self.realtime:
-            latencies = np.array(self.latencies_s or [np.nan]) * 1e3
+            p50_s, p99_s = self.latencies.percentiles(50, 99)
             values.update(missed_deadlines=self.missed_deadlines,
-                          latency_p50_ms=f'{np.percentile(latencies, 50):.3f}',
-                          latency_p99_ms=f'{np.percentile(latencies, 99):.3f}',
-                          latency_max_ms=f'{np.max(latencies):.3f}')
+                          latency_p50_ms=f'{p50_s * 1e3:.3f}',
+                          latency_p99_ms=f'{p99_s * 1e3:.3f}',
+                          latency_max_ms=f'{self.latencies.max_s * 1e3:.3f}')
         return values
 
     def _report(self, stamp: int, force: bool = False, level: int = 0, message: str = 'ok',

@@ -1,0 +1,57 @@
+"""Command latencies of a real-time source: percentiles in bounded memory and time.
+
+A source paced by the wall clock records one latency per step (500 a second, for as long as a
+telemetry session lasts) and reports percentiles on /diagnostics once a second from the thread
+that must meet the next deadline. A list sorted at each report costs 2 ms after a minute and
+grows without bound; this histogram costs the same after an hour. Pure: no rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Bin width (s): the percentiles are exact to half of it.
+RESOLUTION_S = 1e-6
+#: Latencies up to this (s) are binned; longer ones, rare, are kept as they are.
+BINNED_RANGE_S = 0.1
+
+
+class LatencyHistogram:
+    """Latencies (s of wall time) in RESOLUTION_S bins up to BINNED_RANGE_S, the rest kept."""
+
+    def __init__(self) -> None:
+        self._counts = np.zeros(round(BINNED_RANGE_S / RESOLUTION_S), dtype=np.int64)
+        self._beyond: list[float] = []
+        self.count = 0
+        self.max_s = math.nan
+
+    def add(self, latency_s: float) -> None:
+        """Record one latency (s, not negative)."""
+        index = int(latency_s / RESOLUTION_S)
+        if index < len(self._counts):
+            self._counts[index] += 1
+        else:
+            self._beyond.append(latency_s)
+        self.count += 1
+        if not latency_s <= self.max_s:            # also the first (max_s is NaN)
+            self.max_s = latency_s
+
+    def percentiles(self, *percents: float) -> tuple[float, ...]:
+        """The nearest-rank percentiles (s): for each p in [0, 100], the smallest latency that at
+        least p % of them do not exceed (a binned one as its bin's middle); NaN while empty."""
+        if self.count == 0:
+            return tuple(math.nan for _ in percents)
+        cumulative = np.cumsum(self._counts)
+        binned = int(cumulative[-1])
+        beyond = sorted(self._beyond)
+        values = []
+        for percent in percents:
+            rank = max(1, math.ceil(percent * self.count / 100.0))    # 1-based
+            if rank <= binned:
+                index = int(np.searchsorted(cumulative, rank))
+                values.append((index + 0.5) * RESOLUTION_S)
+            else:
+                values.append(beyond[rank - binned - 1])
+        return tuple(values)

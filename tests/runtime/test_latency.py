@@ -1,0 +1,35 @@
+"""The real-time source's latency histogram against numpy's nearest-rank percentiles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from airship_runtime.latency import BINNED_RANGE_S, RESOLUTION_S, LatencyHistogram
+
+#: Latencies (s): mostly binned, some beyond the binned range (kept as they are).
+latencies = st.lists(st.one_of(st.floats(0.0, BINNED_RANGE_S * 0.999),
+                               st.floats(BINNED_RANGE_S, 5.0)), min_size=1, max_size=400)
+
+
+@settings(max_examples=80, deadline=None)
+@given(samples=latencies, percent=st.integers(0, 100))
+def test_percentiles_are_numpy_nearest_rank_ones_to_half_a_bin(samples: list[float],
+                                                               percent: int) -> None:
+    histogram = LatencyHistogram()
+    for sample in samples:
+        histogram.add(sample)
+    expected = float(np.percentile(samples, percent, method='inverted_cdf'))
+    (got,) = histogram.percentiles(percent)
+    tolerance = RESOLUTION_S / 2 if expected < BINNED_RANGE_S else 0.0
+    assert abs(got - expected) <= tolerance * (1 + 1e-9)
+    assert histogram.max_s == max(samples)
+    assert histogram.count == len(samples)
+
+
+def test_an_empty_histogram_reports_nan() -> None:
+    histogram = LatencyHistogram()
+    assert all(math.isnan(value) for value in (*histogram.percentiles(50, 99), histogram.max_s))
