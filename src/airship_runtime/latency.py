@@ -28,7 +28,9 @@ class LatencyHistogram:
         self.max_s = math.nan
 
     def add(self, latency_s: float) -> None:
-        """Record one latency (s, not negative)."""
+        """Record one latency (s; from a monotonic clock, so never negative: a negative one
+        counts as 0 rather than wrapping to the last bin)."""
+        latency_s = max(latency_s, 0.0)
         index = int(latency_s / RESOLUTION_S)
         if index < len(self._counts):
             self._counts[index] += 1

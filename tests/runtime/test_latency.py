@@ -33,3 +33,12 @@ def test_percentiles_are_numpy_nearest_rank_ones_to_half_a_bin(samples: list[flo
 def test_an_empty_histogram_reports_nan() -> None:
     histogram = LatencyHistogram()
     assert all(math.isnan(value) for value in (*histogram.percentiles(50, 99), histogram.max_s))
+
+
+def test_a_negative_latency_counts_as_zero_not_as_the_longest() -> None:
+    histogram = LatencyHistogram()
+    for latency_s in (-1e-3, 2e-3, 3e-3):
+        histogram.add(latency_s)
+    lowest, highest = histogram.percentiles(0, 100)
+    assert lowest == RESOLUTION_S / 2
+    assert abs(highest - 3e-3) <= RESOLUTION_S
