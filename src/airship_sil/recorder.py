@@ -81,7 +81,8 @@ class RecorderNode(Node):
         self._expected = []
         for name, topic in topics.items():
             if on_bus(bus, graph, topic.name):
-                bus.subscribe(topic.name, lambda cdr, name=name: self._on_message(name, cdr))
+                bus.subscribe(topic.name, lambda cdr, name=name: self._on_message(name, cdr),
+                              deferred=True)           # off the command's path
                 continue
             qos = odometry_qos if topic is contract.ODOM and not odometry_qos.reliable else (
                 contract.RECORDER_QOS)

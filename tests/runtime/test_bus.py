@@ -103,3 +103,45 @@ def test_a_drain_within_its_budget_delivers_everything(monkeypatch) -> None:
     bus.publish('t', b'\x00\x01\x00\x00')
     bus.drain()
     assert count == 1000
+
+
+def test_a_deferred_reader_gets_every_message_in_order_after_the_loop_and_never_far_behind(
+        ) -> None:
+    bus = LocalBus(['loop', RECORDER])
+    order: list[str] = []
+    recorded: list[bytes] = []
+    steps = 0
+
+    def simulator(data: bytes) -> None:               # the loop's cycle: each command, a step
+        nonlocal steps
+        order.append('step')
+        steps += 1
+        if steps < 500:
+            bus.publish('odom', bytes([0, 1, 0, 0, steps % 256, 0, 0, 0]))
+
+    def controller(data: bytes) -> None:
+        order.append('command')
+        bus.publish('command', data)
+
+    def recorder(data: bytes) -> None:
+        order.append('record')
+        recorded.append(data)
+        assert len(bus._deferred) < bus_module.DEFERRED_MAX      # never far behind
+
+    bus.subscribe('odom', controller)
+    bus.subscribe('command', simulator)
+    for topic in ('odom', 'command'):
+        bus.subscribe(topic, recorder, deferred=True)
+    bus.publish('odom', bytes([0, 1, 0, 0, 0, 0, 0, 0]))
+    bus.drain()
+    assert steps == 500
+    # Every message, in publishing order: odom k, command k, odom k+1, ...
+    assert recorded == [bytes([0, 1, 0, 0, k % 256, 0, 0, 0]) for k in range(500) for _ in (0, 1)]
+    assert order[:3] == ['command', 'step', 'command']       # the loop first ...
+    assert order.count('record') == 1000 and order[-1] == 'record'   # ... then what waited
+
+    # In real time the loop's queue empties after each step: the recorder follows at once.
+    order.clear()
+    bus.publish('command', bytes([0, 1, 0, 0, 9, 0, 0, 0]))
+    bus.drain()
+    assert order == ['step', 'record']
