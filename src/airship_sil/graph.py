@@ -287,10 +287,15 @@ class Graph:
         return any(int(self._environment_of(name)[RT_PRIORITY_ENV]) for name in self.processes)
 
     @functools.cached_property
+    def _recorder_parameters(self) -> dict[str, Any]:
+        """The recorder's parameters in the parameter file (the graph parameters and the bag)."""
+        document = yaml.safe_load(self.parameters_path.read_text())
+        return document.get(f'{contract.NAMESPACE}/recorder', {}).get('ros__parameters', {})
+
+    @property
     def _paced_by_wall_clock(self) -> bool:
         """Whether the graph parameters in the parameter file say real time or telemetry."""
-        document = yaml.safe_load(self.parameters_path.read_text())
-        recorder = document.get(f'{contract.NAMESPACE}/recorder', {}).get('ros__parameters', {})
+        recorder = self._recorder_parameters
         return bool(recorder.get('realtime')) or recorder.get('source') == 'telemetry'
 
     def _refuse_foreign(self) -> None:
@@ -442,8 +447,10 @@ class Graph:
 
     def _unclosed_bag_note(self) -> str:
         """'its bag was not closed: ...; ' when the recorder died before closing the bag."""
-        bag = self.directory / 'bag'
-        if not self.record or (bag / 'metadata.yaml').exists() or not bag.exists():
+        if not self.record or 'bag' not in self._recorder_parameters:
+            return ''
+        bag = Path(self._recorder_parameters['bag'])
+        if (bag / 'metadata.yaml').exists() or not bag.exists():
             return ''
         return f'its bag was not closed (`airship-sil recover {bag}` rescues its messages); '
 
