@@ -24,8 +24,12 @@ class LatencyHistogram:
     def __init__(self) -> None:
         self._counts = np.zeros(round(BINNED_RANGE_S / RESOLUTION_S), dtype=np.int64)
         self._beyond: list[float] = []
-        self.count = 0
         self.max_s = math.nan
+
+    @property
+    def count(self) -> int:
+        """How many latencies were recorded."""
+        return int(self._counts.sum()) + len(self._beyond)
 
     def add(self, latency_s: float) -> None:
         """Record one latency (s; from a monotonic clock, so never negative: a negative one
@@ -36,21 +40,21 @@ class LatencyHistogram:
             self._counts[index] += 1
         else:
             self._beyond.append(latency_s)
-        self.count += 1
         if not latency_s <= self.max_s:            # also the first (max_s is NaN)
             self.max_s = latency_s
 
     def percentiles(self, *percents: float) -> tuple[float, ...]:
         """The nearest-rank percentiles (s): for each p in [0, 100], the smallest latency that at
         least p % of them do not exceed (a binned one as its bin's middle); NaN while empty."""
-        if self.count == 0:
-            return tuple(math.nan for _ in percents)
         cumulative = np.cumsum(self._counts)
         binned = int(cumulative[-1])
         beyond = sorted(self._beyond)
+        count = binned + len(beyond)
+        if count == 0:
+            return tuple(math.nan for _ in percents)
         values = []
         for percent in percents:
-            rank = max(1, math.ceil(percent * self.count / 100.0))    # 1-based
+            rank = max(1, math.ceil(percent * count / 100.0))    # 1-based
             if rank <= binned:
                 index = int(np.searchsorted(cumulative, rank))
                 values.append((index + 0.5) * RESOLUTION_S)
