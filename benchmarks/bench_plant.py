@@ -29,13 +29,14 @@ def main() -> None:
     scenario = load_scenario('paper')
     plant = Plant(scenario)
     x, command, params = plant.x.copy(), plant.trim.actuators, plant.nominal_params
-    model.rk4_step(0.0, x, command, scenario.step_s, params)   # compile or load the cache
+    packed_params = model.packed(params)
+    model.rk4_step(0.0, x, command, scenario.step_s, packed_params)   # compile or load the cache
     steps = 20_000
 
     def rk4_only() -> None:
         state = x
         for k in range(steps):
-            state = model.rk4_step(k * 0.002, state, command, 0.002, params)
+            state = model.rk4_step(k * 0.002, state, command, 0.002, packed_params)
 
     def rhs_only() -> None:
         for _ in range(steps):

@@ -159,11 +159,14 @@ def control_step(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
                  reference_eta_dot: np.ndarray, reference_eta_ddot: np.ndarray,
                  estimate: np.ndarray, gains: np.ndarray, switching: int, lookahead_m: float,
                  max_crab_rad: float, tau_weights: np.ndarray, secondary_axes: np.ndarray,
-                 input_weights: np.ndarray, v_min: np.ndarray, v_max: np.ndarray, params: np.void
+                 input_weights: np.ndarray, v_min: np.ndarray, v_max: np.ndarray,
+                 packed_params: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One control step: heading reference (cross-track and crab), sliding mode law, allocation.
-    `gains` rows are Lambda, K, Phi; `estimate` is zero for the SMC.
+    `gains` rows are Lambda, K, Phi; `estimate` is zero for the SMC; `packed_params`: the
+    nominal model's record in a one-element array (`model.packed`).
     Returns (u clipped to the limits, tau, s, e, eta_d)."""
+    params = packed_params[0]
     eta_dot = model.mat_vec(model.kinematics_matrix(eta), nu)
     psi_d, psi_dot_d = heading_reference(reference_eta, reference_eta_dot, eta, eta_dot,
                                          lookahead_m)
@@ -189,6 +192,7 @@ class SlidingModeController:
     def __init__(self, vehicle: Vehicle, config: ControllerConfig) -> None:
         self.config = config
         self.params = model.plant_params(vehicle)
+        self._packed_params = model.packed(self.params)
         self._use_estimate = config.kind == 'usmc'
         self._switching = SWITCHING_FUNCTIONS.index(config.switching)
         self._gains = np.array([config.surface_slope, config.switching_gain, config.boundary_layer])
@@ -251,7 +255,7 @@ class SlidingModeController:
             eta, nu, reference.eta, reference.eta_dot, reference.eta_ddot,
             self.filtered_estimate(t, lumped_uncertainty), self._gains, self._switching,
             self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
-            self._secondary_axes, self._input_weights, self._v_min, self._v_max, self.params)
+            self._secondary_axes, self._input_weights, self._v_min, self._v_max, self._packed_params)
         command[1] = self.lagged_tilt(t, command[0], command[1])
         saturated = (command <= self._u_min + 1e-9) | (command >= self._u_max - 1e-9)
         saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation

@@ -120,13 +120,15 @@ def _wrap_angle_columns(values: np.ndarray) -> None:
 
 @njit(cache=True)
 def unscented_prediction(x: np.ndarray, covariance: np.ndarray, process_noise: np.ndarray,
-                         dt: float, applied: np.ndarray, params: np.void, mean_weights: np.ndarray,
-                         cov_weights: np.ndarray, spread: float
+                         dt: float, applied: np.ndarray, packed_params: np.ndarray,
+                         mean_weights: np.ndarray, cov_weights: np.ndarray, spread: float
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The UKF's predict in one call: Merwe sigma points x +- rows of the upper Cholesky factor of
     spread * P (spread = n + lambda), each through `observer_transition`, then the weighted mean
-    (angles as wrapped offsets from the centre point) and covariance plus Q.
+    (angles as wrapped offsets from the centre point) and covariance plus Q. `packed_params`:
+    the nominal model's record in a one-element array (`model.packed`).
     Returns (x_prior, P_prior, propagated sigma points)."""
+    params = packed_params[0]
     n = x.shape[0]
     lower = np.linalg.cholesky(spread * covariance)
     sigmas = np.empty((2 * n + 1, n))
@@ -202,6 +204,7 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
                          points=points, x_mean_fn=weighted_mean, z_mean_fn=weighted_mean,
                          residual_x=residual, residual_z=residual, state_add=state_add)
         self.params = params
+        self._packed_params = model.packed(params)
         self._spread = points.alpha**2 * (STATE_SIZE + points.kappa)
 
     def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,  # noqa: N803
@@ -218,8 +221,8 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
     def prediction(self, dt: float, applied: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What `predict` over dt (s) with `applied` would make of the current x, P and Q
         (x_prior, P_prior, propagated sigma points), without changing the filter."""
-        return unscented_prediction(self.x, self.P, self.Q, dt, applied, self.params, self.Wm,
-                                    self.Wc, self._spread)
+        return unscented_prediction(self.x, self.P, self.Q, dt, applied, self._packed_params,
+                                    self.Wm, self.Wc, self._spread)
 
     def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,  # noqa: N803
                **hx_args: Any) -> None:
@@ -285,6 +288,7 @@ class LumpedUncertaintyObserver:
     def __init__(self, vehicle: Vehicle, config: ObserverConfig, *, stock: bool = False) -> None:
         self.config = config
         self.params = model.plant_params(vehicle)
+        self._packed_params = model.packed(self.params)
         self._p0 = config.initial_covariance()
         if stock:
             self.filter = stock_ukf(config.nominal_step_s, config, self.params)
@@ -365,7 +369,8 @@ class LumpedUncertaintyObserver:
 
             resets = self.covariance_resets
             self._guarded(lambda: ukf.predict(dt=dt, applied=applied, **ahead), mean_only)
-            self._applied = model.actuator_lag_exact(applied, self._command, dt, self.params)
+            self._applied = model.actuator_lag_exact(applied, self._command, dt,
+                                                     self._packed_params)
             self._guarded(lambda: ukf.update(z, R=r), lambda: None)
             self._resets_in_a_row = self._resets_in_a_row + 1 if self.covariance_resets > resets else 0
             if self._resets_in_a_row >= MAX_CONSECUTIVE_RESETS:

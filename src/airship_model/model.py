@@ -10,7 +10,10 @@ Parameters travel as one numpy structured scalar (`PARAMS_DTYPE`, built by `plan
 fields are the vehicle's symbols plus the mass matrix, its inverse and the wind, so that jitted
 code reads `params.CX1` as the spec does (Python code reads `params['CX1']`). A plant with other
 parameters (a disturbed one, the nominal one) is another record. Pass `np.void` records, not
-`np.record`: numba dispatches the latter about 15x slower.
+`np.record`: numba dispatches the latter about 15x slower. The jitted functions that Python calls
+at every step (`rk4_step`, `true_lumped_uncertainty`, `actuator_lag_exact`, the observer's
+prediction, the control step) take the record packed in a one-element array (`packed`): numba
+fingerprints a bare record's 52 fields at every call, 4-5 us, and an array's dtype once.
 """
 
 from __future__ import annotations
@@ -77,6 +80,11 @@ def mass_matrix(vehicle: Vehicle, r_G: np.ndarray | None = None) -> np.ndarray:
     mass[2, 4] += coupling
     mass[4, 2] += coupling
     return mass
+
+
+def packed(params: np.void) -> np.ndarray:
+    """`params` in a one-element array, as the per-step jitted functions take it (a copy)."""
+    return np.array([params])
 
 
 def plant_params(
@@ -353,9 +361,10 @@ def actuator_rate(u_applied: np.ndarray, u_command: np.ndarray, params: np.void)
 
 @njit(cache=True)
 def actuator_lag_exact(u_applied: np.ndarray, u_command: np.ndarray, dt: float,
-                       params: np.void) -> np.ndarray:
+                       packed_params: np.ndarray) -> np.ndarray:
     """Exact solution of the actuator lag over dt seconds with the command held: stable for any
-    dt, as needed by an observer fed at telemetry rates."""
+    dt, as needed by an observer fed at telemetry rates. `packed_params`: see `packed`."""
+    params = packed_params[0]
     target = np.minimum(np.maximum(u_command, params.u_min), params.u_max)
     return target + (u_applied - target) * np.exp(-dt / params.u_tau)
 
@@ -375,8 +384,11 @@ def plant_rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.void) -> np.nda
 
 
 @njit(cache=True)
-def rk4_step(t: float, x: np.ndarray, u: np.ndarray, h: float, params: np.void) -> np.ndarray:
-    """One classical Runge-Kutta step of `plant_rhs` over h seconds, command and params held."""
+def rk4_step(t: float, x: np.ndarray, u: np.ndarray, h: float, packed_params: np.ndarray
+             ) -> np.ndarray:
+    """One classical Runge-Kutta step of `plant_rhs` over h seconds, command and params held
+    (`packed_params`: see `packed`)."""
+    params = packed_params[0]
     k1 = plant_rhs(t, x, u, params)
     k2 = plant_rhs(t + 0.5 * h, x + 0.5 * h * k1, u, params)
     k3 = plant_rhs(t + 0.5 * h, x + 0.5 * h * k2, u, params)
@@ -385,10 +397,12 @@ def rk4_step(t: float, x: np.ndarray, u: np.ndarray, h: float, params: np.void) 
 
 
 @njit(cache=True)
-def true_lumped_uncertainty(x: np.ndarray, true_params: np.void,
-                            nominal_params: np.void) -> np.ndarray:
+def true_lumped_uncertainty(x: np.ndarray, packed_true_params: np.ndarray,
+                            packed_nominal_params: np.ndarray) -> np.ndarray:
     """d = M_nom nu_dot_true - (F_d + A + G + P)_nom at the true state and applied actuators:
-    the generalized force (N, N m, body FRD) that the nominal model misses, wind included."""
+    the generalized force (N, N m, body FRD) that the nominal model misses, wind included
+    (the parameters packed: see `packed`)."""
+    true_params, nominal_params = packed_true_params[0], packed_nominal_params[0]
     eta = x[:6]
     nu = x[6:12]
     applied = x[12:]

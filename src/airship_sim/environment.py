@@ -92,10 +92,16 @@ class DrydenTurbulence:
 
 @dataclass(frozen=True)
 class EnvironmentSample:
-    """The true plant at one step: its parameters (wind inside) and the odometry noise std."""
+    """The true plant at one step: its parameters (wind inside; packed, `model.packed`) and the
+    odometry noise std."""
 
-    params: np.void
+    packed_params: np.ndarray
     noise_std: np.ndarray
+
+    @property
+    def params(self) -> np.void:
+        """The parameter record (a view into `packed_params`)."""
+        return self.packed_params[0]
 
 
 class Environment:
@@ -114,7 +120,7 @@ class Environment:
         self._baseline_noise = navigation_noise_std(scenario.navigation_noise)
         self._cache_key: tuple[object, ...] | None = None
         self._params = model.plant_params(vehicle)
-        self._quiet = EnvironmentSample(self._params.copy(), self._baseline_noise)
+        self._quiet = EnvironmentSample(model.packed(self._params), self._baseline_noise)
 
     @property
     def turbulent(self) -> bool:
@@ -148,9 +154,9 @@ class Environment:
         if key != self._cache_key:
             self._params = model.plant_params(self._vehicle, r_G=r_G, aero_scale=aero_scale)
             self._cache_key = key
-        params = self._params.copy()
-        params['wind_ned'] = wind_ned
-        return EnvironmentSample(params, np.sqrt(noise_var))
+        packed_params = model.packed(self._params)
+        packed_params[0]['wind_ned'] = wind_ned
+        return EnvironmentSample(packed_params, np.sqrt(noise_var))
 
     def _wind(self, event: Wind, t: float, strength: float) -> np.ndarray:
         """Wind velocity (NED, m/s) of one wind event at t: steady part ramped, gusts along it."""

@@ -48,6 +48,7 @@ class Plant:
         self.scenario = scenario
         self.vehicle = vehicle or scenario.load_vehicle()
         self.nominal_params = model.plant_params(self.vehicle)
+        self._packed_nominal_params = model.packed(self.nominal_params)
         self.environment = Environment(scenario, self.vehicle)
         self.step_s = scenario.step_s
         self.k = 0
@@ -78,7 +79,7 @@ class Plant:
 
     def step(self, command: np.ndarray) -> None:
         """Integrate one step with actuator command u (N, rad; clipped and lagged by the plant)."""
-        x = model.rk4_step(self.t, self.x, command, self.step_s, self._sample.params)
+        x = model.rk4_step(self.t, self.x, command, self.step_s, self._sample.packed_params)
         if not np.all(np.isfinite(x)) or abs(x[4]) > MAX_PITCH_RAD:
             raise PlantDivergedError(
                 f'the plant diverged at t = {self.t + self.step_s:.3f} s: pitch '
@@ -107,4 +108,5 @@ class Plant:
 
     def true_lumped_uncertainty(self) -> np.ndarray:
         """What the nominal model misses at the current state, N and N m, body FRD."""
-        return model.true_lumped_uncertainty(self.x, self._sample.params, self.nominal_params)
+        return model.true_lumped_uncertainty(self.x, self._sample.packed_params,
+                                             self._packed_nominal_params)

@@ -19,8 +19,9 @@ def simulate(params: np.void, x0: np.ndarray, command: np.ndarray, duration_s: f
     steps = round(duration_s / step_s)
     out = np.empty((steps + 1, model.STATE_SIZE))
     out[0] = x0
+    packed_params = model.packed(params)
     for k in range(steps):
-        out[k + 1] = model.rk4_step(k * step_s, out[k], command, step_s, params)
+        out[k + 1] = model.rk4_step(k * step_s, out[k], command, step_s, packed_params)
     return out
 
 
