@@ -4,7 +4,13 @@ processes and the recorder. Everything twice: at the runner's real-time priority
 and with the default scheduler. At the runner's priority also the composed graph (its recorder
 composed in) in real time, as `airship-sil run --realtime` flies it.
 
-Figures go to benchmarks/results/graph.json. `python benchmarks/bench_graph.py [--steps N]`.
+The lockstep setups are measured in rounds, each round every setup once in turn, so that a
+stall of this noisy machine falls on one measurement of one round: the figures are the medians
+over the rounds (each round's values kept beside them), the ratio to the null ring the median
+of the rounds' ratios.
+
+Figures go to benchmarks/results/graph.json.
+`python benchmarks/bench_graph.py [--steps N] [--rounds N] [--realtime-s S]`.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -67,7 +74,8 @@ def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realt
     return steps / seconds, directory / 'bag'
 
 
-def measure(root: Path, steps: int, domain: int, rt_priority: int) -> dict[str, float]:
+def measure(root: Path, steps: int, domain: int, rt_priority: int, round_index: int
+            ) -> dict[str, float]:
     """Steps per second of each lockstep setup at `rt_priority`, one measurement each."""
     rates: dict[str, float] = {}
     rates['null_ring_multi_process'] = ring_steps_per_s(steps, False, domain, rt_priority)
@@ -76,10 +84,26 @@ def measure(root: Path, steps: int, domain: int, rt_priority: int) -> dict[str, 
                                   ('graph_composed', True, False),
                                   ('graph_multi_process_recorded', False, True),
                                   ('graph_composed_recorded', True, True)):
-        rates[name], _ = graph_run(root / f'{name}-{rt_priority}', steps, compose=compose,
-                                   record=record, realtime=False, domain_id=domain,
-                                   rt_priority=rt_priority)
+        rates[name], _ = graph_run(root / f'{name}-{rt_priority}-{round_index}', steps,
+                                   compose=compose, record=record, realtime=False,
+                                   domain_id=domain, rt_priority=rt_priority)
     return rates
+
+
+def lockstep_figures(root: Path, steps: int, rounds: int, domain: int, rt_priority: int
+                     ) -> dict[str, object]:
+    """The medians over `rounds` rounds of `measure`, each round's rates, the ratio of the
+    4-process graph to the null ring (median of the rounds') and the real-time factors."""
+    measured = [measure(root, steps, domain, rt_priority, k) for k in range(rounds)]
+    names = list(measured[0])
+    medians = {name: statistics.median(rates[name] for rates in measured) for name in names}
+    ratios = [rates['graph_multi_process'] / rates['null_ring_multi_process'] for rates in measured]
+    return {'lockstep_steps_per_s': medians,
+            'lockstep_steps_per_s_rounds': {name: [rates[name] for rates in measured]
+                                            for name in names},
+            'multi_process_over_null_ring': statistics.median(ratios),
+            'multi_process_over_null_ring_rounds': ratios,
+            'real_time_factor': {name: rate * 0.002 for name, rate in medians.items()}}
 
 
 def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int,
@@ -100,18 +124,18 @@ def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: in
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument('--steps', type=int, default=5000, help='lockstep steps per measurement')
+    parser.add_argument('--rounds', type=int, default=3, help='lockstep rounds (medians reported)')
     parser.add_argument('--realtime-s', type=float, default=60.0, help='length of the real-time run')
     args = parser.parse_args()
+    if args.steps < 1 or args.rounds < 1 or not 0.0 < args.realtime_s <= 3600.0:
+        parser.error('--steps and --rounds must be at least 1, --realtime-s in (0, 3600]')
     root = Path(tempfile.mkdtemp(prefix='bench-graph-'))
     domain = DOMAIN_BASE
     schedulers = {f'SCHED_FIFO {RT_PRIORITY}': RT_PRIORITY, 'SCHED_OTHER': 0}
-    figures: dict[str, object] = {'steps': args.steps, 'schedulers': {}}
+    figures: dict[str, object] = {'steps': args.steps, 'rounds': args.rounds, 'schedulers': {}}
     for label, rt_priority in schedulers.items():          # the runner's default first
-        rates = measure(root, args.steps, domain, rt_priority)
         figures['schedulers'][label] = {
-            'lockstep_steps_per_s': rates,
-            'multi_process_over_null_ring': rates['graph_multi_process'] / rates['null_ring_multi_process'],
-            'real_time_factor': {name: rate * 0.002 for name, rate in rates.items()},
+            **lockstep_figures(root, args.steps, args.rounds, domain, rt_priority),
             'realtime': realtime_figures(root, args.realtime_s, domain, rt_priority)}
         if rt_priority:
             figures['schedulers'][label]['realtime_composed'] = realtime_figures(
