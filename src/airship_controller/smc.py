@@ -191,8 +191,7 @@ class SlidingModeController:
 
     def __init__(self, vehicle: Vehicle, config: ControllerConfig) -> None:
         self.config = config
-        self.params = model.plant_params(vehicle)
-        self._packed_params = model.packed(self.params)
+        self._packed_params = model.packed(model.plant_params(vehicle))
         self._use_estimate = config.kind == 'usmc'
         self._switching = SWITCHING_FUNCTIONS.index(config.switching)
         self._gains = np.array([config.surface_slope, config.switching_gain, config.boundary_layer])
@@ -213,6 +212,11 @@ class SlidingModeController:
         self._estimate_t: float | None = None
         self._tilt: float | None = None
         self._tilt_t: float | None = None
+
+    @property
+    def params(self) -> np.void:
+        """The nominal model's parameter record (a view into the packed one the step takes)."""
+        return self._packed_params[0]
 
     @classmethod
     def compile(cls, vehicle: Vehicle, config: ControllerConfig) -> None:

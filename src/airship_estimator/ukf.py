@@ -199,12 +199,14 @@ def measure(x: np.ndarray) -> np.ndarray:
 class LumpedUncertaintyUKF(UnscentedKalmanFilter):
     """filterpy's UKF whose predict and update each run as one jitted call."""
 
-    def __init__(self, dt: float, points: MerweScaledSigmaPoints, params: np.void) -> None:
+    def __init__(self, dt: float, points: MerweScaledSigmaPoints,
+                 packed_params: np.ndarray) -> None:
+        """`packed_params`: the nominal model's record in a one-element array (`model.packed`),
+        shared with the caller."""
         super().__init__(STATE_SIZE, MEASUREMENT_SIZE, dt, hx=measure, fx=observer_transition,
                          points=points, x_mean_fn=weighted_mean, z_mean_fn=weighted_mean,
                          residual_x=residual, residual_z=residual, state_add=state_add)
-        self.params = params
-        self._packed_params = model.packed(params)
+        self._packed_params = packed_params
         self._spread = points.alpha**2 * (STATE_SIZE + points.kappa)
 
     def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,  # noqa: N803
@@ -287,14 +289,14 @@ class LumpedUncertaintyObserver:
 
     def __init__(self, vehicle: Vehicle, config: ObserverConfig, *, stock: bool = False) -> None:
         self.config = config
-        self.params = model.plant_params(vehicle)
-        self._packed_params = model.packed(self.params)
+        self._packed_params = model.packed(model.plant_params(vehicle))
         self._p0 = config.initial_covariance()
         if stock:
             self.filter = stock_ukf(config.nominal_step_s, config, self.params)
         else:
             points = MerweScaledSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa)
-            self.filter = LumpedUncertaintyUKF(config.nominal_step_s, points, self.params)
+            self.filter = LumpedUncertaintyUKF(config.nominal_step_s, points,
+                                               self._packed_params)
         self._stamp_ns: int | None = None
         self._applied: np.ndarray | None = None
         self._command = np.zeros(6)
@@ -308,6 +310,11 @@ class LumpedUncertaintyObserver:
         self._step_ns: int | None = None           # between the last two odometry stamps
         #: (stamp ns, x_prior, P_prior, sigma points) made by `predict_ahead` for that stamp.
         self._ahead: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def params(self) -> np.void:
+        """The nominal model's parameter record (a view into the packed one the steps take)."""
+        return self._packed_params[0]
 
     @classmethod
     def compile(cls, vehicle: Vehicle, config: ObserverConfig) -> None:

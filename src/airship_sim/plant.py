@@ -47,8 +47,7 @@ class Plant:
     def __init__(self, scenario: Scenario, vehicle: Vehicle | None = None) -> None:
         self.scenario = scenario
         self.vehicle = vehicle or scenario.load_vehicle()
-        self.nominal_params = model.plant_params(self.vehicle)
-        self._packed_nominal_params = model.packed(self.nominal_params)
+        self._packed_nominal_params = model.packed(model.plant_params(self.vehicle))
         self.environment = Environment(scenario, self.vehicle)
         self.step_s = scenario.step_s
         self.k = 0
@@ -76,6 +75,11 @@ class Plant:
     def params(self) -> np.void:
         """True plant parameters at the current step (wind included)."""
         return self._sample.params
+
+    @property
+    def nominal_params(self) -> np.void:
+        """The nominal model's parameters (no wind; a view into the packed record)."""
+        return self._packed_nominal_params[0]
 
     def step(self, command: np.ndarray) -> None:
         """Integrate one step with actuator command u (N, rad; clipped and lagged by the plant)."""
