@@ -12,6 +12,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from airship_controller.trajectory import make_trajectory
@@ -116,6 +117,23 @@ def _ends_with_magic(path: Path) -> bool:
         return stream.read(8) == MCAP_MAGIC
 
 
+def _shortfall(t: np.ndarray, scenario: Scenario) -> str | None:
+    """What a simulated run's steps (sim times t, s) lack of the scenario: where the recording
+    ends early (a run stopped, or its end lost) and how many steps are missing before that
+    end; None when every step is there."""
+    expected = round(scenario.duration_s / scenario.step_s)
+    if len(t) >= expected:
+        return None
+    parts = [f'{len(t)} of {expected} steps']
+    recorded_steps = round(t[-1] / scenario.step_s) + 1
+    if recorded_steps < expected:
+        parts.append(f'the recording ends at {recorded_steps * scenario.step_s:.3f} s of the '
+                     f"scenario's {scenario.duration_s:g} s")
+    if len(t) < recorded_steps:
+        parts.append(f'{recorded_steps - len(t)} steps missing before that')
+    return '; '.join(parts)
+
+
 def analyse(bags: list[Path], out: Path) -> Analysis:
     """Read `bags` (one run per controller, same scenario) and write their analysis to `out`."""
     if not bags:
@@ -138,9 +156,9 @@ def analyse(bags: list[Path], out: Path) -> Analysis:
             scenario = dataclasses.replace(scenario, duration_s=flown_s, disturbances=())
             notes.append(f'{bag}: a real flight (no truth): tracking errors are the '
                          "observer's estimate against the reference; no lumped-uncertainty error")
-        steps = len(log['t'])
-        expected = round(scenario.duration_s / scenario.step_s)
-        if steps < expected and log.tracked_from == 'truth':
-            notes.append(f'{bag}: {steps} of {expected} steps ({100 * (1 - steps / expected):.1f} % lost)')
+        if log.tracked_from == 'truth':
+            shortfall = _shortfall(log['t'][:, 0], scenario)
+            if shortfall:
+                notes.append(f'{bag}: {shortfall}')
         runs[log.controller] = log
     return write_analysis(scenario, runs, out, notes)

@@ -56,6 +56,14 @@ def test_truncated_bag_is_recovered_and_says_how_much_was_lost(good_bag: Path, t
     assert 50 < steps < 200 and f'{steps} of 200 steps' in out
 
 
+def test_a_run_stopped_early_says_where_its_recording_ends(tmp_path: Path, capsys) -> None:
+    """A closed bag of a run stopped at step 120 of 200 (Ctrl-C): nothing is said to be lost."""
+    code, out, _ = analyse(capsys, write_bag(tmp_path / 'stopped', steps=120), tmp_path / 'a')
+    assert code == 0
+    assert "120 of 200 steps; the recording ends at 0.240 s of the scenario's 0.4 s" in out
+    assert 'missing' not in out and 'lost' not in out
+
+
 def test_flipped_bytes_in_one_chunk_are_reported_and_the_rest_analysed(
         good_bag: Path, tmp_path: Path, capsys) -> None:
     bag = tmp_path / 'flipped'
@@ -76,6 +84,7 @@ def test_flipped_bytes_in_one_chunk_are_reported_and_the_rest_analysed(
     steps_lost = round(lost / 2e6) + 1                             # its span, both ends in
     metrics = json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']
     assert metrics['steps'] == 200 - steps_lost                    # truth rows of the others
+    assert f'{steps_lost} steps missing before that' in out        # the chunk in the middle
     assert metrics['whole_run']['horizontal_error_m']['max'] is not None
 
 
