@@ -12,9 +12,15 @@ if command -v flock >/dev/null && ! flock -n 9; then
 fi
 python=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
-    "$python" - <<'PY' || { echo "setup: CPython 3.10-3.13 is required (set PYTHON=...)" >&2; exit 1; }
-import sys
-sys.exit(0 if (3, 10) <= sys.version_info[:2] <= (3, 13) else 1)
+    if ! command -v "$python" >/dev/null; then
+        echo "setup: no $python here; CPython 3.10-3.13 is required (set PYTHON=...)" >&2
+        exit 1
+    fi
+    "$python" - <<'PY' || exit 1
+import platform, sys
+if not (3, 10) <= sys.version_info[:2] <= (3, 13):
+    sys.exit('setup: %s is Python %s; CPython 3.10-3.13 is required (set PYTHON=...)'
+             % (sys.executable, platform.python_version()))
 PY
     "$python" -m venv .venv
     .venv/bin/python -m pip install --quiet --upgrade pip
