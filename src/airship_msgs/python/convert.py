@@ -19,13 +19,14 @@ from airship_msgs.codec import CodecError, Layout, decode_tree, encode_tree, mes
 from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME, Topic
 from airship_msgs.frames import (
     body_wrench_frd_to_flu,
-    covariance_frd_to_flu,
     dof_ned_to_enu,
     odometry_from_rows,
     position_ned_to_enu,
-    quaternion_from_euler_ned,
     reference_from_rows,
+    write_body_wrench_fields,
+    write_controller_state_fields,
     write_odometry_fields,
+    write_reference_fields,
     yaw_enu_from_ned,
 )
 
@@ -197,8 +198,8 @@ class LumpedUncertaintyCodec(MessageCodec):
     fields = {'wrench': 'wrench', 'covariance': 'covariance'}
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
-        fields['wrench'][:] = body_wrench_frd_to_flu(arrays['lumped_uncertainty'])
-        fields['covariance'][:] = covariance_frd_to_flu(_covariance(arrays, 6)).ravel()
+        write_body_wrench_fields(np.asarray(arrays['lumped_uncertainty'], dtype=float),
+                                 _covariance(arrays, 6), fields['wrench'], fields['covariance'])
 
     def from_fields(self, fields: Any) -> Arrays:
         wrench = fields['wrench']           # FLU <-> FRD flips signs only: same variances
@@ -249,12 +250,10 @@ class ControllerStateCodec(MessageCodec):
         return {'header': {'frame_id': ODOM_FRAME}, 'controller': self.kind}
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
-        eta_d = arrays['eta_d']
-        fields['sliding_surface'][:] = dof_ned_to_enu(arrays['sliding_surface'])
-        fields['tracking_error'][:] = dof_ned_to_enu(arrays['tracking_error'])
-        pose = fields['desired_pose']
-        pose[:3] = position_ned_to_enu(eta_d[:3])
-        pose[3], pose[4], pose[5] = eta_d[3], -eta_d[4], yaw_enu_from_ned(eta_d[5])
+        write_controller_state_fields(*(np.asarray(arrays[name], dtype=float) for name in
+                                        ('sliding_surface', 'tracking_error', 'eta_d')),
+                                      *(fields[name] for name in
+                                        ('sliding_surface', 'tracking_error', 'desired_pose')))
         fields['saturated'][:] = arrays['saturated']
 
     def from_fields(self, fields: Any) -> Arrays:
@@ -282,11 +281,9 @@ class ReferenceCodec(MessageCodec):
                 'points': [point]}
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
-        eta = arrays['eta']
-        fields['translation'][:] = position_ned_to_enu(eta[:3])
-        fields['rotation'][:] = quaternion_from_euler_ned(eta[3], eta[4], eta[5])
-        fields['velocity'][:] = dof_ned_to_enu(arrays['eta_dot'])
-        fields['acceleration'][:] = dof_ned_to_enu(arrays['eta_ddot'])
+        write_reference_fields(*(np.asarray(arrays[name], dtype=float)
+                                 for name in ('eta', 'eta_dot', 'eta_ddot')),
+                               *(fields[name] for name in self.fields))
 
     def from_fields(self, fields: Any) -> Arrays:
         names = ('translation', 'rotation', 'velocity', 'acceleration')

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 
 #: NED -> ENU (its own inverse): ENU axis i is NED axis PERMUTATION[i] times SIGN[i].
 NED_ENU_AXES = np.array([1, 0, 2])
@@ -145,10 +145,11 @@ def euler_ned_from_quaternion(quaternion_xyzw: np.ndarray) -> np.ndarray:
     return euler_ned_from_quaternions(q.reshape(-1, 4)).reshape(q.shape[:-1] + (3,))
 
 
-def yaw_enu_from_ned(psi: np.ndarray | float) -> np.ndarray:
+@vectorize(['float64(float64)'], cache=True)
+def yaw_enu_from_ned(psi: float) -> float:
     """Heading clockwise from north (NED yaw) <-> yaw counter-clockwise from east (ENU), rad,
-    wrapped to (-pi, pi] (the map is its own inverse)."""
-    return np.arctan2(np.cos(psi), np.sin(psi))
+    wrapped to (-pi, pi] (the map is its own inverse); a ufunc, also in jitted code."""
+    return math.atan2(math.cos(psi), math.sin(psi))
 
 
 @njit(cache=True)
@@ -197,6 +198,46 @@ def write_odometry_fields(eta: np.ndarray, nu: np.ndarray, covariance: np.ndarra
     _covariance_row(covariance, 0, POSE_AXES, POSE_SIGNS, pose_covariance)
     _covariance_row(covariance, 6, BODY_AXES, BODY_SIGNS, twist_covariance)
     orientation[:] = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
+
+
+@njit(cache=True)
+def write_body_wrench_fields(wrench: np.ndarray, covariance: np.ndarray, wrench_flu: np.ndarray,
+                             covariance_flu: np.ndarray) -> None:
+    """Write a body [force, torque] 6-vector (N, N m, FRD) and its 6x6 covariance as FLU fields:
+    the vector (6) and the covariance row-major (36)."""
+    for j in range(6):
+        wrench_flu[j] = BODY_SIGNS[j] * wrench[j]
+    _covariance_row(covariance, 0, BODY_AXES, BODY_SIGNS, covariance_flu)
+
+
+@njit(cache=True)
+def write_reference_fields(eta: np.ndarray, eta_dot: np.ndarray, eta_ddot: np.ndarray,
+                           translation: np.ndarray, rotation: np.ndarray, velocity: np.ndarray,
+                           acceleration: np.ndarray) -> None:
+    """Write a reference point's fields (ENU translation (3), xyzw rotation (4), ENU/FLU-signed
+    rates (6) x 2) from eta_d, eta_dot_d, eta_ddot_d (NED, 6 each): the inverse of
+    reference_from_rows."""
+    for j in range(3):
+        translation[j] = NED_ENU_SIGNS[j] * eta[NED_ENU_AXES[j]]
+    for j in range(6):
+        velocity[j] = DOF_SIGNS[j] * eta_dot[DOF_AXES[j]]
+        acceleration[j] = DOF_SIGNS[j] * eta_ddot[DOF_AXES[j]]
+    rotation[:] = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
+
+
+@njit(cache=True)
+def write_controller_state_fields(sliding_surface: np.ndarray, tracking_error: np.ndarray,
+                                  eta_d: np.ndarray, sliding_surface_enu: np.ndarray,
+                                  tracking_error_enu: np.ndarray, desired_pose: np.ndarray) -> None:
+    """Write a controller state's per-DOF fields (ENU/FLU signs, 6 each) from the core's (NED)
+    and its desired pose [x, y, z, roll, pitch, yaw] in ENU from eta_d (NED, ZYX Euler)."""
+    for j in range(6):
+        sliding_surface_enu[j] = DOF_SIGNS[j] * sliding_surface[DOF_AXES[j]]
+        tracking_error_enu[j] = DOF_SIGNS[j] * tracking_error[DOF_AXES[j]]
+    for j in range(3):
+        desired_pose[j] = NED_ENU_SIGNS[j] * eta_d[NED_ENU_AXES[j]]
+    desired_pose[3], desired_pose[4] = eta_d[3], -eta_d[4]
+    desired_pose[5] = yaw_enu_from_ned(eta_d[5])
 
 
 @njit(cache=True)
