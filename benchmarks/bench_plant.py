@@ -42,24 +42,35 @@ def main() -> None:
         for _ in range(steps):
             model.plant_rhs(0.0, x, command, params)
 
-    def plant_steps(start_s: float) -> Callable[[], None]:
-        def run() -> None:
+    def plant_steps(start_s: float, count: int) -> float:
+        """Mean time of a plant step (RK4 and the disturbance schedule) over `count` steps from
+        `start_s` of the paper scenario, s; best of 3, each on a plant made beforehand."""
+        def run(local: Plant) -> None:
+            for _ in range(count):
+                local.step(command)
+
+        timings = []
+        for _ in range(3):
             local = Plant(scenario)
             local.k = round(start_s / scenario.step_s)
-            for _ in range(steps):
-                local.step(command)
-        return run
+            timings.append(best_of(1, lambda: run(local)))
+        return min(timings) / count
 
     rk4_s = best_of(5, rk4_only) / steps
     rhs_s = best_of(5, rhs_only) / steps
-    quiet_s = best_of(3, plant_steps(0.0)) / steps
-    windowed_s = best_of(3, plant_steps(120.0)) / steps
     figures = {
         'step_s': scenario.step_s,
         'rk4_step_us': rk4_s * 1e6,
         'rhs_evaluation_us': rhs_s * 1e6,
-        'plant_step_quiet_us': quiet_s * 1e6,
-        'plant_step_in_wind_window_us': windowed_s * 1e6,
+        # the paper scenario's windows: aerodynamic change 31-40 s, CG shift 60-75 s (1 s ramps),
+        # wind 120-130 s (2 s ramps) with its gust 123-127 s
+        'plant_step_us': {
+            'quiet': plant_steps(0.0, 10_000) * 1e6,
+            'aerodynamic_change_steady': plant_steps(32.0, 3_000) * 1e6,
+            'cg_shift_steady': plant_steps(62.0, 5_000) * 1e6,
+            'wind_with_gust': plant_steps(123.0, 2_000) * 1e6,
+            'aerodynamic_change_ramp': plant_steps(31.0, 500) * 1e6,
+        },
         'rk4_real_time_factor': scenario.step_s / rk4_s,
         'target_rk4_step_us': 100.0,
     }

@@ -118,9 +118,14 @@ class Environment:
             if isinstance(event, Wind) and event.turbulence is not None
         }
         self._baseline_noise = navigation_noise_std(scenario.navigation_noise)
-        self._cache_key: tuple[object, ...] | None = None
         self._params = model.plant_params(vehicle)
         self._quiet = EnvironmentSample(model.packed(self._params), self._baseline_noise)
+        # What the last disturbed sample was made of: the strengths of the events that change
+        # the parameters, of those that add noise, and the wind; each rebuilt only on a change.
+        self._params_strengths: tuple[float, ...] | None = None
+        self._noise_strengths: tuple[float, ...] | None = None
+        self._noise_std = self._baseline_noise
+        self._last: tuple[tuple[object, ...], EnvironmentSample] | None = None
 
     @property
     def turbulent(self) -> bool:
@@ -130,17 +135,40 @@ class Environment:
 
     def sample(self, t: float) -> EnvironmentSample:
         """The true plant at sim time t (s); call once per step with t increasing. The returned
-        sample is shared between quiet steps: read it, do not modify it."""
+        sample is shared between steps that are alike (quiet, or in the steady part of a
+        window): read it, do not modify it."""
         if not self._turbulence and not any(e.start_s < t < e.end_s for e in self._events):
             return self._quiet
-        aero_scale: dict[str, float] = {}
-        r_G = np.array(self._vehicle.r_G, dtype=float)
+        strengths = [raised_cosine_window(t, e.start_s, e.end_s, e.ramp_s) for e in self._events]
         wind_ned = np.zeros(3)
-        noise_var = self._baseline_noise**2
-        for event in self._events:
-            strength = raised_cosine_window(t, event.start_s, event.end_s, event.ramp_s)
+        for event, strength in zip(self._events, strengths):
             if isinstance(event, Wind):
                 wind_ned += self._wind(event, t, strength)
+        params_strengths = tuple(strength for event, strength in zip(self._events, strengths)
+                                 if isinstance(event, (AerodynamicScaling, CgShift)))
+        noise_strengths = tuple(strength for event, strength in zip(self._events, strengths)
+                                if isinstance(event, MeasurementNoise))
+        key = (params_strengths, noise_strengths, *wind_ned)
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        if params_strengths != self._params_strengths:
+            self._params = self._disturbed_params(strengths)
+            self._params_strengths = params_strengths
+        if noise_strengths != self._noise_strengths:
+            self._noise_std = self._disturbed_noise_std(strengths)
+            self._noise_strengths = noise_strengths
+        packed_params = model.packed(self._params)
+        packed_params[0]['wind_ned'] = wind_ned
+        sample = EnvironmentSample(packed_params, self._noise_std)
+        self._last = (key, sample)
+        return sample
+
+    def _disturbed_params(self, strengths: list[float]) -> np.void:
+        """The parameter record (no wind) with the events' aerodynamic scaling and CG shift at
+        the given strengths."""
+        aero_scale: dict[str, float] = {}
+        r_G = np.array(self._vehicle.r_G, dtype=float)
+        for event, strength in zip(self._events, strengths):
             if strength == 0.0:
                 continue
             if isinstance(event, AerodynamicScaling):
@@ -148,15 +176,15 @@ class Environment:
                     aero_scale[name] = aero_scale.get(name, 1.0) * (1.0 + strength * (factor - 1.0))
             elif isinstance(event, CgShift):
                 r_G += strength * np.asarray(event.delta_r_G_m)
-            elif isinstance(event, MeasurementNoise):
+        return model.plant_params(self._vehicle, r_G=r_G, aero_scale=aero_scale)
+
+    def _disturbed_noise_std(self, strengths: list[float]) -> np.ndarray:
+        """Per-axis odometry noise std with the measurement-noise events at the given strengths."""
+        noise_var = self._baseline_noise**2
+        for event, strength in zip(self._events, strengths):
+            if strength != 0.0 and isinstance(event, MeasurementNoise):
                 noise_var = noise_var + (strength * navigation_noise_std(event.noise))**2
-        key = (*r_G, *sorted(aero_scale.items()))
-        if key != self._cache_key:
-            self._params = model.plant_params(self._vehicle, r_G=r_G, aero_scale=aero_scale)
-            self._cache_key = key
-        packed_params = model.packed(self._params)
-        packed_params[0]['wind_ned'] = wind_ned
-        return EnvironmentSample(packed_params, np.sqrt(noise_var))
+        return np.sqrt(noise_var)
 
     def _wind(self, event: Wind, t: float, strength: float) -> np.ndarray:
         """Wind velocity (NED, m/s) of one wind event at t: steady part ramped, gusts along it."""

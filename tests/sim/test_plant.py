@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from airship_model.scenario import load_scenario
-from airship_sim.environment import raised_cosine_window
+from airship_sim.environment import Environment, raised_cosine_window
 from airship_sim.plant import Plant
 
 
@@ -85,3 +85,37 @@ def test_turbulence_is_reproducible_and_has_about_the_set_intensity() -> None:
     first = winds(0)
     np.testing.assert_array_equal(first, winds(0))
     assert np.std(first, axis=0) == pytest.approx([0.5, 0.5, 0.5], rel=0.35)
+
+
+def test_a_sample_made_step_by_step_equals_a_fresh_one_and_steady_windows_share_theirs() -> None:
+    """The environment rebuilds the parameters and the noise only when an event's strength
+    changes, and keeps one sample while nothing changes; what it gives must be, bit for bit,
+    what an environment that has seen no earlier step gives."""
+    window = {'start_s': 1.0, 'end_s': 6.0, 'ramp_s': 1.0}
+    scenario = load_scenario('paper', duration_s=11.0, disturbances=[
+        {'name': 'aero', 'kind': 'aerodynamic_scaling', **window, 'scale': {'CX1': 2.0, 'CN1': 1.3}},
+        {'name': 'cg', 'kind': 'cg_shift', 'start_s': 3.0, 'end_s': 9.0, 'ramp_s': 1.0,
+         'delta_r_G_m': [0.05, 0.0, -0.02]},
+        {'name': 'wind', 'kind': 'wind', 'start_s': 2.0, 'end_s': 8.0, 'ramp_s': 2.0,
+         'speed_m_s': 2.0, 'from_deg': 90.0,
+         'gusts': [{'start_s': 4.0, 'duration_s': 2.0, 'amplitude_m_s': 1.0}]},
+        {'name': 'noise', 'kind': 'measurement_noise', 'start_s': 5.0, 'end_s': 10.5,
+         'ramp_s': 0.5, 'noise': {'position_m': 0.2}}])
+    vehicle = scenario.load_vehicle()
+    stepped = Environment(scenario, vehicle)
+    previous = None
+    shared = 0
+    for k in range(scenario.steps):
+        t = k * scenario.step_s
+        sample = stepped.sample(t)
+        shared += sample is previous
+        previous = sample
+        if k % 37 == 0:
+            fresh = Environment(scenario, vehicle).sample(t)
+            assert fresh.params.tobytes() == sample.params.tobytes(), t
+            np.testing.assert_array_equal(fresh.noise_std, sample.noise_std, err_msg=str(t))
+    assert stepped.sample(2.5) is not stepped.sample(2.502)     # the wind ramps up
+    assert stepped.sample(9.5) is stepped.sample(9.502)     # the noise alone, steady
+    # shared: the quiet steps (0-1 s and 10.5-11 s, 750) and the noise alone at full strength
+    # (9-10 s, 500); everywhere else a strength or the wind changes at every step
+    assert 1240 <= shared <= 1260
