@@ -174,6 +174,15 @@ def odometry_from_rows(position: np.ndarray, orientation: np.ndarray, linear: np
 
 
 @njit(cache=True)
+def _axes_changed(values: np.ndarray, offset: int, axes: np.ndarray, signs: np.ndarray,
+                  out: np.ndarray) -> None:
+    """out[j] = signs[j] * values[offset + axes[j]] for each j of out: a vector of `values` from
+    `offset` with its axes changed."""
+    for j in range(out.shape[0]):
+        out[j] = signs[j] * values[offset + axes[j]]
+
+
+@njit(cache=True)
 def _covariance_row(covariance: np.ndarray, offset: int, axes: np.ndarray, signs: np.ndarray,
                     out: np.ndarray) -> None:
     """out (36, row-major) = the 6x6 block of `covariance` at (offset, offset), axes changed."""
@@ -191,10 +200,9 @@ def write_odometry_fields(eta: np.ndarray, nu: np.ndarray, covariance: np.ndarra
     linear and angular twist, twist covariance (36)) of one state into the given arrays: eta
     (6, NED), nu (6, FRD) and the 12x12 covariance of [eta, nu] (its two diagonal 6x6 blocks
     travel)."""
-    for j in range(3):
-        position[j] = NED_ENU_SIGNS[j] * eta[NED_ENU_AXES[j]]
-        linear[j] = FRD_FLU_SIGNS[j] * nu[j]
-        angular[j] = FRD_FLU_SIGNS[j] * nu[3 + j]
+    _axes_changed(eta, 0, NED_ENU_AXES, NED_ENU_SIGNS, position)
+    _axes_changed(nu, 0, BODY_AXES, BODY_SIGNS, linear)
+    _axes_changed(nu, 3, BODY_AXES, BODY_SIGNS, angular)
     _covariance_row(covariance, 0, POSE_AXES, POSE_SIGNS, pose_covariance)
     _covariance_row(covariance, 6, BODY_AXES, BODY_SIGNS, twist_covariance)
     orientation[:] = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
@@ -205,8 +213,7 @@ def write_body_wrench_fields(wrench: np.ndarray, covariance: np.ndarray, wrench_
                              covariance_flu: np.ndarray) -> None:
     """Write a body [force, torque] 6-vector (N, N m, FRD) and its 6x6 covariance as FLU fields:
     the vector (6) and the covariance row-major (36)."""
-    for j in range(6):
-        wrench_flu[j] = BODY_SIGNS[j] * wrench[j]
+    _axes_changed(wrench, 0, BODY_AXES, BODY_SIGNS, wrench_flu)
     _covariance_row(covariance, 0, BODY_AXES, BODY_SIGNS, covariance_flu)
 
 
@@ -217,11 +224,9 @@ def write_reference_fields(eta: np.ndarray, eta_dot: np.ndarray, eta_ddot: np.nd
     """Write a reference point's fields (ENU translation (3), xyzw rotation (4), ENU/FLU-signed
     rates (6) x 2) from eta_d, eta_dot_d, eta_ddot_d (NED, 6 each): the inverse of
     reference_from_rows."""
-    for j in range(3):
-        translation[j] = NED_ENU_SIGNS[j] * eta[NED_ENU_AXES[j]]
-    for j in range(6):
-        velocity[j] = DOF_SIGNS[j] * eta_dot[DOF_AXES[j]]
-        acceleration[j] = DOF_SIGNS[j] * eta_ddot[DOF_AXES[j]]
+    _axes_changed(eta, 0, NED_ENU_AXES, NED_ENU_SIGNS, translation)
+    _axes_changed(eta_dot, 0, DOF_AXES, DOF_SIGNS, velocity)
+    _axes_changed(eta_ddot, 0, DOF_AXES, DOF_SIGNS, acceleration)
     rotation[:] = quaternions_from_euler_ned(eta[3:].reshape(1, 3))[0]
 
 
@@ -231,11 +236,9 @@ def write_controller_state_fields(sliding_surface: np.ndarray, tracking_error: n
                                   tracking_error_enu: np.ndarray, desired_pose: np.ndarray) -> None:
     """Write a controller state's per-DOF fields (ENU/FLU signs, 6 each) from the core's (NED)
     and its desired pose [x, y, z, roll, pitch, yaw] in ENU from eta_d (NED, ZYX Euler)."""
-    for j in range(6):
-        sliding_surface_enu[j] = DOF_SIGNS[j] * sliding_surface[DOF_AXES[j]]
-        tracking_error_enu[j] = DOF_SIGNS[j] * tracking_error[DOF_AXES[j]]
-    for j in range(3):
-        desired_pose[j] = NED_ENU_SIGNS[j] * eta_d[NED_ENU_AXES[j]]
+    _axes_changed(sliding_surface, 0, DOF_AXES, DOF_SIGNS, sliding_surface_enu)
+    _axes_changed(tracking_error, 0, DOF_AXES, DOF_SIGNS, tracking_error_enu)
+    _axes_changed(eta_d, 0, NED_ENU_AXES, NED_ENU_SIGNS, desired_pose[:3])
     desired_pose[3], desired_pose[4] = eta_d[3], -eta_d[4]
     desired_pose[5] = yaw_enu_from_ned(eta_d[5])
 
