@@ -120,6 +120,12 @@ class Environment:
         self._baseline_noise = navigation_noise_std(scenario.navigation_noise)
         self._params = model.plant_params(vehicle)
         self._quiet = EnvironmentSample(model.packed(self._params), self._baseline_noise)
+        # The events by what they change (indices into the schedule).
+        self._params_events = tuple(i for i, e in enumerate(self._events)
+                                    if isinstance(e, (AerodynamicScaling, CgShift)))
+        self._noise_events = tuple(i for i, e in enumerate(self._events)
+                                   if isinstance(e, MeasurementNoise))
+        self._wind_events = tuple(i for i, e in enumerate(self._events) if isinstance(e, Wind))
         # What the last disturbed sample was made of: the strengths of the events that change
         # the parameters, of those that add noise, and the wind; each rebuilt only on a change.
         self._params_strengths: tuple[float, ...] | None = None
@@ -141,13 +147,10 @@ class Environment:
             return self._quiet
         strengths = [raised_cosine_window(t, e.start_s, e.end_s, e.ramp_s) for e in self._events]
         wind_ned = np.zeros(3)
-        for event, strength in zip(self._events, strengths):
-            if isinstance(event, Wind):
-                wind_ned += self._wind(event, t, strength)
-        params_strengths = tuple(strength for event, strength in zip(self._events, strengths)
-                                 if isinstance(event, (AerodynamicScaling, CgShift)))
-        noise_strengths = tuple(strength for event, strength in zip(self._events, strengths)
-                                if isinstance(event, MeasurementNoise))
+        for i in self._wind_events:
+            wind_ned += self._wind(self._events[i], t, strengths[i])
+        params_strengths = tuple(strengths[i] for i in self._params_events)
+        noise_strengths = tuple(strengths[i] for i in self._noise_events)
         key = (params_strengths, noise_strengths, *wind_ned)
         if self._last is not None and self._last[0] == key:
             return self._last[1]
