@@ -182,17 +182,27 @@ def test_each_codec_template_is_a_neutral_message_that_any_reader_accepts(type_n
 
 
 def test_whole_topics_decode_in_one_call_like_single_messages() -> None:
-    odometry = convert.topic_codec(contract.ODOM)
+    """A node reads one message with its own reader (`read_odometry`, `read_reference`), a bag
+    reader a whole topic with the rows kernels: the same arrays, bit for bit."""
     rng = np.random.default_rng(4)
-    rows = [{'eta': np.concatenate([rng.normal(size=3), rng.uniform(-1, 1, 3)]), 'nu': rng.normal(size=6),
-             'std': rng.uniform(0, 1, 12)} for _ in range(50)]
-    messages = [odometry.encode(k * 2_000_000, row) for k, row in enumerate(rows)]
-    many = odometry.decode_many(messages)
-    assert many['eta'].shape == (50, 6)
-    for k, data in enumerate(messages):
-        single = odometry.decode(data)
-        for key in single:
-            np.testing.assert_array_equal(many[key][k], single[key])
+
+    def pose() -> np.ndarray:
+        return np.concatenate([rng.normal(size=3) * 100, rng.uniform(-3, 3, 3)])
+
+    rows = {contract.ODOM: lambda: {'eta': pose(), 'nu': rng.normal(size=6),
+                                    'std': rng.uniform(0, 1, 12)},
+            contract.REFERENCE: lambda: {'eta': pose(), 'eta_dot': rng.normal(size=6),
+                                         'eta_ddot': rng.normal(size=6)}}
+    for topic, row in rows.items():
+        topic_codec = convert.topic_codec(topic)
+        messages = [topic_codec.encode(k * 2_000_000, row()) for k in range(50)]
+        many = topic_codec.decode_many(messages)
+        assert many['eta'].shape == (50, 6)
+        for k, data in enumerate(messages):
+            single = topic_codec.decode(data)
+            assert single.keys() == many.keys()
+            for key in single:
+                np.testing.assert_array_equal(many[key][k], single[key], err_msg=key)
 
 
 @pytest.mark.parametrize('data, reason', [
@@ -227,6 +237,45 @@ def test_odometry_a_filter_must_not_fuse_is_rejected_with_its_reason() -> None:
         with pytest.raises(convert.Rejected) as raised:
             odometry.decode(serialize_message(message))
         assert raised.value.reason == reason
+
+
+@pytest.mark.parametrize('topic', [topic for topic in contract.TOPICS
+                                   if topic not in (contract.CLOCK, contract.DIAGNOSTICS)],
+                         ids=lambda topic: topic.name)
+def test_a_value_no_core_may_take_is_rejected_in_every_field(topic: contract.Topic) -> None:
+    """NaN or infinity in any float64 of any named field of a contract message: `non_finite`
+    (a NaN command used to reach the plant and stop the run as a divergence)."""
+    topic_codec = convert.topic_codec(topic)
+    template = topic_codec.layout.template
+    for name in topic_codec.fields:
+        form, offset = topic_codec.layout.dtype.fields[name][:2]
+        if form.base != np.float64:
+            continue
+        for index in range(max(form.shape[0] if form.shape else 1, 1)):
+            for bad in (math.nan, math.inf):
+                data = bytearray(template)
+                data[offset + 8 * index:offset + 8 * index + 8] = np.float64(bad).tobytes()
+                with pytest.raises(convert.Rejected) as raised:
+                    topic_codec.decode(bytes(data))
+                assert raised.value.reason == 'non_finite', (name, index)
+
+
+@pytest.mark.parametrize('topic', [contract.ODOM, contract.REFERENCE], ids=lambda topic: topic.name)
+def test_a_zero_or_stretched_rotation_is_rejected(topic: contract.Topic) -> None:
+    """|q| off 1: `non_unit_quaternion` (a zero rotation in a reference used to raise
+    ZeroDivisionError in the controller's decode and end its process)."""
+    topic_codec = convert.topic_codec(topic)
+    name = 'orientation' if topic is contract.ODOM else 'rotation'
+    offset = topic_codec.layout.dtype.fields[name][1]
+    for rotation in ([0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.01], [0.6, 0.0, 0.0, 0.9]):
+        data = bytearray(topic_codec.layout.template)
+        data[offset:offset + 32] = np.array(rotation).tobytes()
+        with pytest.raises(convert.Rejected) as raised:
+            topic_codec.decode(bytes(data))
+        assert raised.value.reason == 'non_unit_quaternion', rotation
+    near = bytearray(topic_codec.layout.template)                # within the tolerance
+    near[offset:offset + 32] = np.array([0.0, 0.0, 0.0, 1.0005]).tobytes()
+    assert np.isfinite(topic_codec.decode(bytes(near))['eta']).all()
 
 
 def test_contract_names_resolve_under_the_namespace() -> None:

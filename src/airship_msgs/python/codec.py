@@ -20,12 +20,15 @@ Pure: imports the generated message classes, never rclpy.
 from __future__ import annotations
 
 import importlib
+import math
 import struct
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
 import numpy as np
+from numba import njit
 from rosidl_parser import definition
 
 #: rosidl basic type name -> numpy dtype character (little endian where it matters).
@@ -306,6 +309,17 @@ def stamp_ns(data: bytes | memoryview) -> int:
     return sec * NANOSECONDS + nanosec
 
 
+@njit(cache=True)
+def _finite_runs(doubles: np.ndarray, runs: np.ndarray) -> bool:
+    """Whether doubles[start:start + count] is all finite for every row (start, count) of
+    `runs`."""
+    for run in range(runs.shape[0]):
+        for i in range(runs[run, 0], runs[run, 0] + runs[run, 1]):
+            if not math.isfinite(doubles[i]):
+                return False
+    return True
+
+
 class Layout:
     """The fixed CDR layout of one message type with given strings and sequence lengths.
 
@@ -343,6 +357,10 @@ class Layout:
                                           offset=offset)
                       for name, form, offset in zip(names[2:], formats[2:], offsets[2:])}
         self._blocks = self._contiguous_blocks(names[2:], formats[2:], offsets[2:])
+        #: (start in `doubles`, count) of each block of float64 fields.
+        self._double_runs = np.array([(self._double_index(start), length) for dtype, start,
+                                      length, _ in self._blocks if dtype == '<f8'],
+                                     dtype=np.int64).reshape(-1, 2)
 
     @staticmethod
     def _contiguous_blocks(names: list[str], formats: list[Any], offsets: list[int]
@@ -405,10 +423,35 @@ class Layout:
                 values[name] = block[index]
         return values
 
+    def doubles(self, data: bytes | memoryview) -> np.ndarray:
+        """The payload of one message (after the encapsulation header) read as float64, a
+        read-only array over `data`: where CDR aligns the float64 fields (`double_starts`)."""
+        return np.frombuffer(data, '<f8', count=(self.size - 4) // 8, offset=4)
+
+    def double_starts(self, names: Iterable[str]) -> np.ndarray:
+        """Where each of the named float64 fields starts in `doubles` (int64); CodecError for a
+        field that is not float64."""
+        starts = []
+        for name in names:
+            index = self._spec['names'].index(name)
+            form = self._spec['formats'][index]
+            if (form if isinstance(form, str) else form[0]) != '<f8':
+                raise CodecError(f'{name} is not a float64 field of {self.message_class.__name__}')
+            starts.append(self._double_index(self._spec['offsets'][index]))
+        return np.array(starts, dtype=np.int64)
+
+    def _double_index(self, offset: int) -> int:
+        """The index in `doubles` of a float64 at byte `offset` of the message (CDR aligns it to
+        8 bytes from the end of the 4-byte encapsulation header)."""
+        if (offset - 4) % 8:
+            raise CodecError(f'a float64 of {self.message_class.__name__} at byte {offset} is not '
+                             f'aligned')
+        return (offset - 4) // 8
+
     def finite(self, data: bytes | memoryview) -> bool:
-        """Whether every floating-point value of the named fields of one message is finite."""
-        return all(bool(np.isfinite(np.frombuffer(data, dtype, count=length, offset=start)).all())
-                   for dtype, start, length, _ in self._blocks if dtype in ('<f8', '<f4'))
+        """Whether every float64 value of the named fields of one message is finite (the
+        contract's messages have no other floating-point type)."""
+        return not self._double_runs.size or _finite_runs(self.doubles(data), self._double_runs)
 
     def decode_many(self, messages: list[bytes]) -> np.ndarray:
         """Records of many messages of this layout (a recorded topic), one array."""

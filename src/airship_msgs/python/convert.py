@@ -11,7 +11,7 @@ Stamps are integer nanoseconds. Pure: no rclpy.
 from __future__ import annotations
 
 import math
-from functools import cache
+from functools import cache, cached_property
 from typing import Any
 
 import numpy as np
@@ -22,6 +22,8 @@ from airship_msgs.frames import (
     dof_ned_to_enu,
     odometry_from_rows,
     position_ned_to_enu,
+    read_odometry,
+    read_reference,
     reference_from_rows,
     write_body_wrench_fields,
     write_controller_state_fields,
@@ -95,10 +97,24 @@ class MessageCodec:
         return self.layout.pack(stamp)
 
     def decode(self, data: bytes | memoryview) -> Arrays:
-        """Core arrays of one message; CodecError (or Rejected) for bytes that must not pass."""
+        """Core arrays of one message; CodecError for bytes that do not decode, Rejected for
+        values no core may take: other frames (`wrong_frame`), NaN or infinite values
+        (`non_finite`) and what `read` rejects."""
         if not self.layout.fits(data):
             self._explain_misfit(data)
+        if not self.layout.finite(data):
+            raise Rejected('non_finite', 'NaN or infinite values')
+        return self.read(data)
+
+    def read(self, data: bytes | memoryview) -> Arrays:
+        """Core arrays of one message that has the layout, its values finite."""
         return self.from_fields(self.layout.fields(data))
+
+    @cached_property
+    def _starts(self) -> np.ndarray:
+        """Where the named fields start in the payload read as float64 (for a codec whose
+        fields are all float64, in the order of `fields`)."""
+        return self.layout.double_starts(self.fields)
 
     def _explain_misfit(self, data: bytes | memoryview) -> None:
         tree = decode_tree(self.message_class, data)            # raises for undecodable bytes
@@ -174,20 +190,11 @@ class OdometryCodec(MessageCodec):
         return {'eta': eta[0], 'nu': nu[0], 'std': std[0]} if single else {'eta': eta, 'nu': nu,
                                                                             'std': std}
 
-    def decode(self, data: bytes | memoryview) -> Arrays:
-        """As MessageCodec.decode, and Rejected for odometry no filter may fuse: NaN or
-        infinite values (`non_finite`), |q| off 1 by more than the tolerance
-        (`non_unit_quaternion`), other frames (`wrong_frame`)."""
-        if not self.layout.fits(data):
-            self._explain_misfit(data)
-        fields = self.layout.fields(data)
-        if not self.layout.finite(data):
-            raise Rejected('non_finite', 'NaN or infinite values')
-        q = fields['orientation']
-        norm = math.sqrt(float(q @ q))
-        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
-            raise Rejected('non_unit_quaternion', f'|q| = {norm:.6f}')
-        return self.from_fields(fields)
+    def read(self, data: bytes | memoryview) -> Arrays:
+        """As MessageCodec.read; Rejected for a rotation no filter may fuse."""
+        norm, eta, nu, std = read_odometry(self.layout.doubles(data), self._starts)
+        _accept_rotation(norm)
+        return {'eta': eta, 'nu': nu, 'std': std}
 
 
 class LumpedUncertaintyCodec(MessageCodec):
@@ -290,6 +297,19 @@ class ReferenceCodec(MessageCodec):
         single = np.ndim(fields['translation']) == 1
         rows = reference_from_rows(*(fields[name][None] if single else fields[name] for name in names))
         return dict(zip(('eta', 'eta_dot', 'eta_ddot'), (row[0] for row in rows) if single else rows))
+
+    def read(self, data: bytes | memoryview) -> Arrays:
+        """As MessageCodec.read; Rejected for a rotation no controller may track."""
+        norm, eta, eta_dot, eta_ddot = read_reference(self.layout.doubles(data), self._starts)
+        _accept_rotation(norm)
+        return {'eta': eta, 'eta_dot': eta_dot, 'eta_ddot': eta_ddot}
+
+
+def _accept_rotation(norm: float) -> None:
+    """Rejected (`non_unit_quaternion`) for a quaternion whose |q| (`norm`) is off 1 by more
+    than QUATERNION_NORM_TOLERANCE."""
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise Rejected('non_unit_quaternion', f'|q| = {norm:.6f}')
 
 
 #: Message type -> codec class (ControllerState takes the controller kind).

@@ -6,8 +6,10 @@ ENU positions in `odom`, quaternions of base_link (FLU) in `odom`, and body vect
 
 Every change of axes here is a signed permutation (NED <-> ENU swaps north and east and flips
 down; FRD <-> FLU flips y and z), so vectors and covariances change by indexing and signs, both
-ways alike. The quaternion maps are jitted kernels over rows (shape (n, k)), so that one
-message (n = 1, in a node) and a whole recorded topic (in the bag reader) take the same code.
+ways alike. The conversions of a message's fields are jitted kernels of one message
+(`_odometry_into`, `_reference_into`), which both a node's reader of one message's bytes
+(`read_odometry`, `read_reference`) and the kernels over the rows of a whole recorded topic (the
+bag reader's `*_from_rows`) call: one formula, the same numbers either way.
 Pure numpy and numba: no ROS import.
 """
 
@@ -117,20 +119,29 @@ def quaternions_from_euler_ned(euler: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
+def _euler_ned(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float, float]:
+    """ZYX Euler angles (phi, theta, psi), rad, of FRD in NED from one base_link-in-ENU
+    quaternion (x, y, z, w), normalised here; NaN for a zero quaternion."""
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if norm == 0.0:
+        return math.nan, math.nan, math.nan
+    x, y, z, w = _multiply(-_SQRT_HALF, -_SQRT_HALF, 0.0, 0.0, qx / norm, qy / norm, qz / norm,
+                           qw / norm)
+    x, y, z, w = _multiply(x, y, z, w, -1.0, 0.0, 0.0, 0.0)
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x)))),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+@njit(cache=True)
 def euler_ned_from_quaternions(quaternions: np.ndarray) -> np.ndarray:
     """ZYX Euler angles [phi, theta, psi] (rad) of FRD in NED from base_link-in-ENU (x, y, z, w)
-    quaternions (normalised here), per row: the inverse of quaternions_from_euler_ned.
-    Shape (n, 4) -> (n, 3)."""
+    quaternions (normalised here; NaN for a zero one), per row: the inverse of
+    quaternions_from_euler_ned. Shape (n, 4) -> (n, 3)."""
     out = np.empty((quaternions.shape[0], 3))
     for i in range(quaternions.shape[0]):
-        qx, qy, qz, qw = quaternions[i, 0], quaternions[i, 1], quaternions[i, 2], quaternions[i, 3]
-        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-        x, y, z, w = _multiply(-_SQRT_HALF, -_SQRT_HALF, 0.0, 0.0,
-                               qx / norm, qy / norm, qz / norm, qw / norm)
-        x, y, z, w = _multiply(x, y, z, w, -1.0, 0.0, 0.0, 0.0)
-        out[i, 0] = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-        out[i, 1] = math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x))))
-        out[i, 2] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        out[i, 0], out[i, 1], out[i, 2] = _euler_ned(quaternions[i, 0], quaternions[i, 1],
+                                                     quaternions[i, 2], quaternions[i, 3])
     return out
 
 
@@ -153,27 +164,6 @@ def yaw_enu_from_ned(psi: float) -> float:
 
 
 @njit(cache=True)
-def odometry_from_rows(position: np.ndarray, orientation: np.ndarray, linear: np.ndarray,
-                       angular: np.ndarray, pose_covariance: np.ndarray,
-                       twist_covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(eta NED, nu FRD, per-axis std of [eta, nu]) from nav_msgs/Odometry fields per row: ENU
-    position (n, 3), xyzw quaternion (n, 4), FLU twist (n, 3) x 2, row-major 6x6 covariances
-    (n, 36) x 2."""
-    n = position.shape[0]
-    eta, nu, std = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 12))
-    eta[:, 3:] = euler_ned_from_quaternions(orientation)
-    for i in range(n):
-        for j in range(3):
-            eta[i, j] = NED_ENU_SIGNS[j] * position[i, NED_ENU_AXES[j]]
-            nu[i, j] = FRD_FLU_SIGNS[j] * linear[i, j]
-            nu[i, 3 + j] = FRD_FLU_SIGNS[j] * angular[i, j]
-        for j in range(6):
-            std[i, j] = math.sqrt(max(pose_covariance[i, 7 * POSE_AXES[j]], 0.0))
-            std[i, 6 + j] = math.sqrt(max(twist_covariance[i, 7 * j], 0.0))
-    return eta, nu, std
-
-
-@njit(cache=True)
 def _axes_changed(values: np.ndarray, offset: int, axes: np.ndarray, signs: np.ndarray,
                   out: np.ndarray) -> None:
     """out[j] = signs[j] * values[offset + axes[j]] for each j of out: a vector of `values` from
@@ -189,6 +179,54 @@ def _covariance_row(covariance: np.ndarray, offset: int, axes: np.ndarray, signs
     for a in range(6):
         for b in range(6):
             out[6 * a + b] = signs[a] * signs[b] * covariance[offset + axes[a], offset + axes[b]]
+
+
+@njit(cache=True)
+def _odometry_into(position: np.ndarray, orientation: np.ndarray, linear: np.ndarray,
+                   angular: np.ndarray, pose_covariance: np.ndarray,
+                   twist_covariance: np.ndarray, eta: np.ndarray, nu: np.ndarray,
+                   std: np.ndarray) -> None:
+    """One nav_msgs/Odometry's fields (ENU position (3), xyzw quaternion (4), FLU twist (3) x 2,
+    row-major 6x6 covariances (36) x 2) into eta (6, NED), nu (6, FRD) and the per-axis std of
+    [eta, nu] (12)."""
+    eta[3], eta[4], eta[5] = _euler_ned(orientation[0], orientation[1], orientation[2],
+                                        orientation[3])
+    _axes_changed(position, 0, NED_ENU_AXES, NED_ENU_SIGNS, eta[:3])
+    _axes_changed(linear, 0, BODY_AXES, BODY_SIGNS, nu[:3])
+    _axes_changed(angular, 0, BODY_AXES, BODY_SIGNS, nu[3:])
+    for j in range(6):
+        std[j] = math.sqrt(max(pose_covariance[7 * POSE_AXES[j]], 0.0))
+        std[6 + j] = math.sqrt(max(twist_covariance[7 * j], 0.0))
+
+
+@njit(cache=True)
+def odometry_from_rows(position: np.ndarray, orientation: np.ndarray, linear: np.ndarray,
+                       angular: np.ndarray, pose_covariance: np.ndarray,
+                       twist_covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(eta NED, nu FRD, per-axis std of [eta, nu]) from nav_msgs/Odometry fields per row: ENU
+    position (n, 3), xyzw quaternion (n, 4), FLU twist (n, 3) x 2, row-major 6x6 covariances
+    (n, 36) x 2."""
+    n = position.shape[0]
+    eta, nu, std = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 12))
+    for i in range(n):
+        _odometry_into(position[i], orientation[i], linear[i], angular[i], pose_covariance[i],
+                       twist_covariance[i], eta[i], nu[i], std[i])
+    return eta, nu, std
+
+
+@njit(cache=True)
+def read_odometry(doubles: np.ndarray, starts: np.ndarray
+                  ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """One nav_msgs/Odometry from its payload read as float64 (`codec.Layout.doubles`), its
+    fields starting at `starts`: position, orientation, pose covariance, linear, angular, twist
+    covariance. Returns (|q|, eta, nu, std) as `odometry_from_rows`."""
+    orientation = doubles[starts[1]:starts[1] + 4]
+    eta, nu, std = np.empty(6), np.empty(6), np.empty(12)
+    _odometry_into(doubles[starts[0]:starts[0] + 3], orientation,
+                   doubles[starts[3]:starts[3] + 3], doubles[starts[4]:starts[4] + 3],
+                   doubles[starts[2]:starts[2] + 36], doubles[starts[5]:starts[5] + 36],
+                   eta, nu, std)
+    return math.sqrt(np.sum(orientation * orientation)), eta, nu, std
 
 
 @njit(cache=True)
@@ -244,6 +282,19 @@ def write_controller_state_fields(sliding_surface: np.ndarray, tracking_error: n
 
 
 @njit(cache=True)
+def _reference_into(translation: np.ndarray, rotation: np.ndarray, velocity: np.ndarray,
+                    acceleration: np.ndarray, eta: np.ndarray, eta_dot: np.ndarray,
+                    eta_ddot: np.ndarray) -> None:
+    """One reference point's fields (ENU translation (3), xyzw rotation (4), earth-frame rates
+    of [position, roll, pitch, yaw] in ENU/FLU signs (6) x 2) into eta_d, eta_dot_d, eta_ddot_d
+    (NED, 6 each)."""
+    eta[3], eta[4], eta[5] = _euler_ned(rotation[0], rotation[1], rotation[2], rotation[3])
+    _axes_changed(translation, 0, NED_ENU_AXES, NED_ENU_SIGNS, eta[:3])
+    _axes_changed(velocity, 0, DOF_AXES, DOF_SIGNS, eta_dot)
+    _axes_changed(acceleration, 0, DOF_AXES, DOF_SIGNS, eta_ddot)
+
+
+@njit(cache=True)
 def reference_from_rows(translation: np.ndarray, rotation: np.ndarray, velocity: np.ndarray,
                         acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(eta_d, eta_dot_d, eta_ddot_d), NED, per row, from a reference point's ENU translation
@@ -251,11 +302,20 @@ def reference_from_rows(translation: np.ndarray, rotation: np.ndarray, velocity:
     signs (n, 6) x 2."""
     n = translation.shape[0]
     eta, eta_dot, eta_ddot = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
-    eta[:, 3:] = euler_ned_from_quaternions(rotation)
     for i in range(n):
-        for j in range(3):
-            eta[i, j] = NED_ENU_SIGNS[j] * translation[i, NED_ENU_AXES[j]]
-        for j in range(6):
-            eta_dot[i, j] = DOF_SIGNS[j] * velocity[i, DOF_AXES[j]]
-            eta_ddot[i, j] = DOF_SIGNS[j] * acceleration[i, DOF_AXES[j]]
+        _reference_into(translation[i], rotation[i], velocity[i], acceleration[i], eta[i],
+                        eta_dot[i], eta_ddot[i])
     return eta, eta_dot, eta_ddot
+
+
+@njit(cache=True)
+def read_reference(doubles: np.ndarray, starts: np.ndarray
+                   ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """One reference point from its message's payload read as float64 (`codec.Layout.doubles`),
+    its fields starting at `starts`: translation, rotation, velocity, acceleration. Returns
+    (|q|, eta_d, eta_dot_d, eta_ddot_d) as `reference_from_rows`."""
+    rotation = doubles[starts[1]:starts[1] + 4]
+    eta, eta_dot, eta_ddot = np.empty(6), np.empty(6), np.empty(6)
+    _reference_into(doubles[starts[0]:starts[0] + 3], rotation, doubles[starts[2]:starts[2] + 6],
+                    doubles[starts[3]:starts[3] + 6], eta, eta_dot, eta_ddot)
+    return math.sqrt(np.sum(rotation * rotation)), eta, eta_dot, eta_ddot
