@@ -33,9 +33,10 @@ def stage_breakdown(duration_s: float) -> dict[str, float]:
         odometry = plant.measured_odometry()
         reference = trajectory.reference(odometry.t)
         marks.append(time.perf_counter())
-        estimate = observer.observe(round(odometry.t * 1e9), odometry.eta, odometry.nu, odometry.std)
+        stamp_ns = round(odometry.t * 1e9)
+        estimate = observer.observe(stamp_ns, odometry.eta, odometry.nu, odometry.std)
         marks.append(time.perf_counter())
-        output = controller.command(odometry.t, estimate.eta, estimate.nu, reference,
+        output = controller.command(stamp_ns, estimate.eta, estimate.nu, reference,
                                     estimate.lumped_uncertainty)
         observer.command(output.command)
         marks.append(time.perf_counter())

@@ -42,13 +42,12 @@ class ControllerStep:
     def step(self, stamp: int, inputs: dict[str, Arrays]) -> dict[str, Arrays]:
         estimate = inputs[contract.ESTIMATE_ODOM.name]
         reference = inputs[contract.REFERENCE.name]
-        t = stamp / 1e9
         output = self.controller.command(
-            t, estimate['eta'], estimate['nu'],
-            Reference(t, reference['eta'], reference['eta_dot'], reference['eta_ddot']),
+            stamp, estimate['eta'], estimate['nu'],
+            Reference(stamp / 1e9, reference['eta'], reference['eta_dot'], reference['eta_ddot']),
             inputs[contract.ESTIMATE_LUMPED_UNCERTAINTY.name]['lumped_uncertainty'])
         self._steps += 1
-        self._saturated_steps += int(np.any(output.saturated))
+        self._saturated_steps += int(output.saturated.any())
         return {contract.ACTUATORS.name: {'u': output.command},
                 contract.WRENCH.name: {'wrench': output.wrench},
                 contract.CONTROLLER_STATE.name: {

@@ -204,14 +204,16 @@ class SlidingModeController:
         thrust = u_max[0]
         self._v_min = np.array([0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]])
         self._v_max = np.array([thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]])
-        self._u_min, self._u_max = u_min, u_max
+        #: A command this close to a limit (1e-9 of its unit) sits at it.
+        self._at_u_min, self._at_u_max = u_min + 1e-9, u_max - 1e-9
         self._max_crab = math.radians(config.max_crab_deg)
         self._filter_s = np.array(config.estimate_filter_s)
         self._lagged = self._filter_s > 0.0                # the DOFs the low-pass acts on
         self._estimate: np.ndarray | None = None
-        self._estimate_t: float | None = None
+        self._estimate_ns: int | None = None
+        self._gain, self._gain_dt = np.ones(6), -1.0
         self._tilt: float | None = None
-        self._tilt_t: float | None = None
+        self._tilt_ns: int | None = None
 
     @property
     def params(self) -> np.void:
@@ -223,45 +225,54 @@ class SlidingModeController:
         """Run a throwaway controller of `vehicle` once, so that numba compiles (or loads from
         its cache) the control law and the allocation now rather than in a run's first step."""
         zeros = np.zeros(6)
-        cls(vehicle, config).command(0.0, zeros, zeros, Reference(0.0, zeros, zeros, zeros), zeros)
+        cls(vehicle, config).command(0, zeros, zeros, Reference(0.0, zeros, zeros, zeros), zeros)
 
-    def filtered_estimate(self, t: float, lumped_uncertainty: np.ndarray) -> np.ndarray:
-        """The USMC's low-passed lumped uncertainty at time t (s), per DOF; zeros for the SMC."""
+    def filtered_estimate(self, stamp_ns: int, lumped_uncertainty: np.ndarray) -> np.ndarray:
+        """The USMC's low-passed lumped uncertainty at `stamp_ns` (ns), per DOF; zeros for the
+        SMC."""
         if not self._use_estimate:
             return np.zeros(6)
-        if self._estimate is None or self._estimate_t is None:
+        if self._estimate is None or self._estimate_ns is None:
             self._estimate = np.array(lumped_uncertainty, dtype=float)
         else:
-            dt = max(t - self._estimate_t, 0.0)
-            gain = np.ones(6)
-            gain[self._lagged] = 1.0 - np.exp(-dt / self._filter_s[self._lagged])
+            gain = self._estimate_gain(max(stamp_ns - self._estimate_ns, 0) / 1e9)
             self._estimate = self._estimate + gain * (lumped_uncertainty - self._estimate)
-        self._estimate_t = t
+        self._estimate_ns = stamp_ns
         return self._estimate
 
-    def lagged_tilt(self, t: float, thrust_N: float, tilt_rad: float) -> float:
-        """The tilt (rad) sent at time t (s): the allocated one through a first-order lag of
+    def _estimate_gain(self, dt: float) -> np.ndarray:
+        """The low-pass's gain per DOF for a step of dt s (made again only when dt changes)."""
+        if dt != self._gain_dt:
+            gain = np.ones(6)
+            gain[self._lagged] = 1.0 - np.exp(-dt / self._filter_s[self._lagged])
+            self._gain, self._gain_dt = gain, dt
+        return self._gain
+
+    def lagged_tilt(self, stamp_ns: int, thrust_N: float, tilt_rad: float) -> float:
+        """The tilt (rad) sent at `stamp_ns` (ns): the allocated one through a first-order lag of
         time constant `tilt_lag_s_N2` / T^2. The direction of a small thrust matters little to
         the force, and at the trim thrust (3.7 N) the state estimate's noise would swing it."""
-        if self._tilt is not None and self._tilt_t is not None and self.config.tilt_lag_s_N2 > 0.0:
-            dt = max(t - self._tilt_t, 0.0)
+        if self._tilt is not None and self._tilt_ns is not None and self.config.tilt_lag_s_N2 > 0.0:
+            dt = max(stamp_ns - self._tilt_ns, 0) / 1e9
             lag = self.config.tilt_lag_s_N2 / max(thrust_N * thrust_N, 1e-12)
             tilt_rad = self._tilt + (1.0 - math.exp(-dt / lag)) * (tilt_rad - self._tilt)
-        self._tilt, self._tilt_t = tilt_rad, t
+        self._tilt, self._tilt_ns = tilt_rad, stamp_ns
         return tilt_rad
 
-    def command(self, t: float, eta: np.ndarray, nu: np.ndarray, reference: Reference,
+    def command(self, stamp_ns: int, eta: np.ndarray, nu: np.ndarray, reference: Reference,
                 lumped_uncertainty: np.ndarray) -> ControlOutput:
-        """Actuator command at time t (s, the odometry stamp) for the estimated state (eta NED,
-        nu body FRD) and the reference; `lumped_uncertainty` (N, N m, body FRD) is used by the
-        USMC only."""
+        """Actuator command at `stamp_ns` (integer ns, the odometry stamp: the time steps of the
+        low-passes are exact) for the estimated state (eta NED, nu body FRD) and the reference;
+        `lumped_uncertainty` (N, N m, body FRD) is used by the USMC only."""
+        if not isinstance(stamp_ns, (int, np.integer)):
+            raise TypeError(f'stamp_ns is {stamp_ns!r}: the stamp in integer nanoseconds')
         command, tau, surface, error, eta_d = control_step(
             eta, nu, reference.eta, reference.eta_dot, reference.eta_ddot,
-            self.filtered_estimate(t, lumped_uncertainty), self._gains, self._switching,
+            self.filtered_estimate(stamp_ns, lumped_uncertainty), self._gains, self._switching,
             self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
             self._secondary_axes, self._input_weights, self._v_min, self._v_max, self._packed_params)
-        command[1] = self.lagged_tilt(t, command[0], command[1])
-        saturated = (command <= self._u_min + 1e-9) | (command >= self._u_max - 1e-9)
+        command[1] = self.lagged_tilt(stamp_ns, command[0], command[1])
+        saturated = (command <= self._at_u_min) | (command >= self._at_u_max)
         saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation
         return ControlOutput(command, tau, surface, error, eta_d, saturated)
 

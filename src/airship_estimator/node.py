@@ -13,8 +13,6 @@ from __future__ import annotations
 
 from typing import Any, NoReturn
 
-import numpy as np
-
 from airship_estimator.ukf import LumpedUncertaintyObserver, ObserverConfig, load_observer_config
 from airship_model.vehicle import Vehicle, load_vehicle
 from airship_msgs import contract
@@ -42,15 +40,12 @@ class ObserverStep:
         odometry = inputs[contract.ODOM.name]
         estimate = self.observer.observe(stamp, odometry['eta'], odometry['nu'], odometry['std'])
         self._nis, self._resets = estimate.innovation_nis, estimate.covariance_resets
-        state_covariance = estimate.state_covariance
-        lumped_covariance = estimate.lumped_uncertainty_covariance
         return {contract.ESTIMATE_ODOM.name: {
-                    'eta': estimate.eta, 'nu': estimate.nu, 'covariance': state_covariance,
-                    'std': np.sqrt(np.maximum(np.diag(state_covariance), 0.0))},
+                    'eta': estimate.eta, 'nu': estimate.nu,
+                    'covariance': estimate.state_covariance},
                 contract.ESTIMATE_LUMPED_UNCERTAINTY.name: {
                     'lumped_uncertainty': estimate.lumped_uncertainty,
-                    'covariance': lumped_covariance,
-                    'std': np.sqrt(np.maximum(np.diag(lumped_covariance), 0.0))}}
+                    'covariance': estimate.lumped_uncertainty_covariance}}
 
     def prepare(self) -> None:
         """The prediction for the next odometry, made while it is on its way."""

@@ -304,7 +304,7 @@ class LumpedUncertaintyObserver:
         self._resets_in_a_row = 0
         self._default_r = np.diag(config.default_measurement_std() ** 2)
         self._q_step = -1.0
-        self._r_std: np.ndarray | None = None
+        self._r_key = b''                          # the bytes of the std that made _r
         self._r = self._default_r
         self._q = np.zeros((STATE_SIZE, STATE_SIZE))
         self._step_ns: int | None = None           # between the last two odometry stamps
@@ -393,12 +393,14 @@ class LumpedUncertaintyObserver:
                                 self.covariance_resets)
 
     def _measurement_noise(self, std: np.ndarray | None) -> np.ndarray:
-        """R from the odometry's per-axis std (rebuilt only when it changes), else the default."""
-        if std is None or not np.any(std):
+        """R from the odometry's per-axis std (rebuilt only when its bytes change), else the
+        default."""
+        if std is None or not std.any():
             return self._default_r
-        if self._r_std is None or not np.array_equal(std, self._r_std):
-            self._r_std = np.array(std, dtype=float)
-            self._r = np.diag(np.maximum(self._r_std, 1e-9) ** 2)
+        key = std.tobytes()
+        if key != self._r_key:
+            self._r_key = key
+            self._r = np.diag(np.maximum(np.asarray(std, dtype=float), 1e-9) ** 2)
         return self._r
 
     def _guarded(self, step: Any, fallback: Any) -> None:
@@ -415,7 +417,7 @@ class LumpedUncertaintyObserver:
             except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
                 fallback()
                 ukf.P = self._p0.copy()
-        if not np.isfinite(ukf.x.sum()):
+        if not math.isfinite(ukf.x.sum()):
             self.covariance_resets += 1
             ukf.x = np.concatenate([self._last_measurement, np.zeros(6)])
             ukf.P = self._p0.copy()

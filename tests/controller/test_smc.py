@@ -31,8 +31,8 @@ def test_usmc_without_an_estimate_is_the_smc(vehicle: Vehicle) -> None:
     usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
     for seed in range(10):
         eta, nu, reference = state_and_reference(seed)
-        a = smc.command(0.0, eta, nu, reference, np.ones(6))        # the SMC ignores it
-        b = usmc.command(0.0, eta, nu, reference, np.zeros(6))
+        a = smc.command(0, eta, nu, reference, np.ones(6))        # the SMC ignores it
+        b = usmc.command(0, eta, nu, reference, np.zeros(6))
         np.testing.assert_array_equal(a.command, b.command)
         np.testing.assert_array_equal(a.wrench, b.wrench)
 
@@ -42,8 +42,8 @@ def test_usmc_subtracts_the_estimate_from_the_wrench(vehicle: Vehicle) -> None:
     smc = SlidingModeController(vehicle, load_controller_config(kind='smc'))
     usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
     eta, nu, reference = state_and_reference(3)
-    a = smc.command(0.0, eta, nu, reference, estimate)
-    b = usmc.command(0.0, eta, nu, reference, estimate)
+    a = smc.command(0, eta, nu, reference, estimate)
+    b = usmc.command(0, eta, nu, reference, estimate)
     np.testing.assert_allclose(a.wrench - b.wrench, estimate, atol=1e-12)
 
 
@@ -51,8 +51,8 @@ def test_a_side_uncertainty_turns_the_usmc_heading_reference_into_the_wind(vehic
     usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
     eta, nu, reference = state_and_reference(4)
     calm = SlidingModeController(vehicle, load_controller_config(kind='usmc')).command(
-        0.0, eta, nu, reference, np.zeros(6))
-    pushed_left = usmc.command(0.0, eta, nu, reference, np.array([0, -10.0, 0, 0, 0, 0]))
+        0, eta, nu, reference, np.zeros(6))
+    pushed_left = usmc.command(0, eta, nu, reference, np.array([0, -10.0, 0, 0, 0, 0]))
     assert pushed_left.eta_d[5] > calm.eta_d[5] + 0.05              # crab to the right
 
 
@@ -69,7 +69,7 @@ def test_both_controllers_lead_the_heading_into_a_turn(vehicle: Vehicle) -> None
     assert turn > 0.0                                                # to the right: inwards
     for kind in ('smc', 'usmc'):
         controller = SlidingModeController(vehicle, load_controller_config(kind=kind))
-        lead = controller.command(0.0, reference.eta, nu, reference, np.zeros(6)).eta_d[5]
+        lead = controller.command(0, reference.eta, nu, reference, np.zeros(6)).eta_d[5]
         qbar = 0.5 * vehicle.rho * 5.0**2
         assert lead == pytest.approx(turn / (qbar * abs(2.0 * (vehicle.CY1 + vehicle.CY2))))
         assert 0.02 < lead < math.radians(30.0)
@@ -79,12 +79,21 @@ def test_both_controllers_lead_the_heading_into_a_turn(vehicle: Vehicle) -> None
                            plant_params(vehicle)) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_the_stamp_is_integer_nanoseconds(vehicle: Vehicle) -> None:
+    """Seconds where nanoseconds belong would make every low-pass stand still; refused."""
+    controller = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
+    eta, nu, reference = state_and_reference(0)
+    with pytest.raises(TypeError, match='integer nanoseconds'):
+        controller.command(0.002, eta, nu, reference, np.zeros(6))
+    controller.command(np.int64(2_000_000), eta, nu, reference, np.zeros(6))
+
+
 def test_each_dof_of_the_estimate_has_its_own_lag(vehicle: Vehicle) -> None:
     lags = (0.3, 0.3, 0.3, 0.3, 0.3, 0.05)
     usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc',
                                                                  estimate_filter_s=lags))
-    usmc.filtered_estimate(0.0, np.zeros(6))
-    after = usmc.filtered_estimate(0.1, np.ones(6))                 # a unit step, 0.1 s later
+    usmc.filtered_estimate(0, np.zeros(6))
+    after = usmc.filtered_estimate(100_000_000, np.ones(6))         # a unit step, 0.1 s later
     np.testing.assert_allclose(after, 1.0 - np.exp(-0.1 / np.array(lags)))
 
 
@@ -92,9 +101,10 @@ def test_the_tilt_lags_by_more_the_smaller_the_thrust(vehicle: Vehicle) -> None:
     config = load_controller_config()
     for thrust_N in (3.7, vehicle.u_max[0]):
         controller = SlidingModeController(vehicle, config)
-        assert controller.lagged_tilt(0.0, thrust_N, 0.0) == 0.0    # the first one passes
+        assert controller.lagged_tilt(0, thrust_N, 0.0) == 0.0      # the first one passes
         lag = config.tilt_lag_s_N2 / thrust_N**2
-        assert controller.lagged_tilt(lag, thrust_N, 1.0) == pytest.approx(1.0 - math.exp(-1.0))
+        assert controller.lagged_tilt(round(lag * 1e9), thrust_N, 1.0) == pytest.approx(
+            1.0 - math.exp(-1.0))
     assert 0.1 < config.tilt_lag_s_N2 / 3.7**2 < 0.5                # ~0.3 s at the trim thrust
     assert config.tilt_lag_s_N2 / vehicle.u_max[0]**2 < 0.01        # at full thrust, none
 
@@ -105,7 +115,7 @@ def vertical_wrench(controller: SlidingModeController, depth_error_m: float) -> 
                           np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0]), np.zeros(6))
     eta = reference.eta + np.array([0.0, 0.0, depth_error_m, 0.0, 0.0, 0.0])
     nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    return float(controller.command(0.0, eta, nu, reference, np.zeros(6)).wrench[2])
+    return float(controller.command(0, eta, nu, reference, np.zeros(6)).wrench[2])
 
 
 @pytest.mark.parametrize('switching', ['sign', 'sat', 'tanh'])
