@@ -2,6 +2,8 @@
 
 Step when the state estimate, the lumped uncertainty estimate and the reference of one stamp
 are in: the actuator command, the commanded wrench and the controller state, stamped alike.
+Inputs that do not decode, hold NaN or infinite values, or (the reference) a rotation that is not
+a unit quaternion are rejected by the runtime and counted, never stepped on.
 With the runtime's watchdog (`watchdog_timeout_s` > 0, for telemetry) it commands the safe state
 (thrust off, surfaces neutral) while no input comes. Parameters: the controller's (see
 params/controller.yaml), `vehicle` and the graph parameters of the runtime.

@@ -1,8 +1,9 @@
 """The plant simulator node: the graph's clock.
 
 A source step: at t_k = k h it integrates the plant from t_k-1 with the command answering t_k-1
-(the newest command in real time; none before the first), then reports the measured odometry,
-the truth and the applied actuators of t_k. The runtime publishes /clock and these, and
+(the newest command in real time; none before the first; a command with NaN or infinite values
+is rejected by the runtime and counted, never flown), then reports the measured odometry, the
+truth and the applied actuators of t_k. The runtime publishes /clock and these, and
 finishes after the scenario's last step. Parameters: `scenario` (packaged name or path),
 optional `duration_s` and `seed` overrides, and the graph parameters of the runtime.
 """
