@@ -97,9 +97,12 @@ ODOMETRY_ARRAYS = st.fixed_dictionaries({
 
 
 def assert_carried_as_decoded(topic_codec: convert.MessageCodec, stamp: int, arrays: dict) -> None:
-    """What the in-process loop hands a reader is, bit for bit, what decoding the bytes gives."""
+    """What the in-process loop hands a reader is, bit for bit, what decoding the bytes gives,
+    and stays so while the codec carries the next message (no array of it shares the codec's
+    buffer)."""
     decoded = topic_codec.decode(topic_codec.encode(stamp, arrays))
     carried = topic_codec.carried(arrays)
+    topic_codec.carried(topic_codec.decode(topic_codec.layout.template))
     assert carried.keys() == decoded.keys()
     for key in decoded:
         np.testing.assert_array_equal(carried[key], decoded[key], err_msg=key)

@@ -133,7 +133,7 @@ class MessageCodec:
         without making the bytes (the fields hold float64 as the bytes do), so what the message
         changes (the frames, Euler angles through a quaternion) changes here too."""
         self.write(arrays, self.layout.views)
-        return self.from_fields({name: self.layout.views[name].copy() for name in self.fields})
+        return self.from_fields(self.layout.views)
 
     def decode_many(self, messages: list[bytes]) -> Arrays:
         """Core arrays of many messages of the contract's shape, with a leading axis."""
