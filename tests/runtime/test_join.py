@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import itertools
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from airship_msgs import contract
 from airship_runtime.join import Joiner
 from airship_runtime.topology import topology
@@ -65,3 +68,32 @@ def test_barrier_counts_follow_from_who_reads_what() -> None:
     assert telemetry.writers(contract.ODOM) == 0                              # the vehicle is outside
     assert all(not spec.is_source for spec in telemetry.nodes)
     assert topology('replay').source.name == 'replay'
+
+
+STEPS = 6
+LOCKSTEP_NODES = ('observer', 'controller', 'trajectory_generator')
+
+
+@settings(max_examples=200, deadline=None)
+@given(name=st.sampled_from(LOCKSTEP_NODES), data=st.data())
+def test_lockstep_joins_every_stamp_once_in_order_whatever_the_interleaving(name: str, data) -> None:
+    """Each topic arrives in stamp order (one reliable writer), the topics interleaved at random:
+    the node steps at every stamp, in order, on the `same` inputs of that stamp and the
+    `previous` inputs of the stamp before (none at the first)."""
+    spec = SIMULATION.node(name)
+    topics = [item.topic.name for item in spec.inputs]
+    arrivals = data.draw(st.permutations([topic for topic in topics for _ in range(STEPS)]))
+    joiner = Joiner(spec)
+    sent = dict.fromkeys(topics, 0)
+    steps = []
+    for topic in arrivals:
+        stamp = sent[topic] * STEP
+        sent[topic] += 1
+        steps += joiner.offer(topic, stamp, {'topic': topic, 'stamp': stamp})
+    assert [stamp for stamp, _ in steps] == [k * STEP for k in range(STEPS)]
+    for stamp, inputs in steps:
+        expected = {item.topic.name: stamp if item.join == 'same' else stamp - STEP
+                    for item in spec.inputs if item.join == 'same' or stamp > 0}
+        assert {topic: arrays['stamp'] for topic, arrays in inputs.items()} == expected
+    assert joiner.late == joiner.overtaken == 0
+
