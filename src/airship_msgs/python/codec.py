@@ -309,6 +309,9 @@ def stamp_ns(data: bytes | memoryview) -> int:
     return sec * NANOSECONDS + nanosec
 
 
+_NO_DOUBLES = np.empty(0)
+
+
 @njit(cache=True)
 def _finite_runs(doubles: np.ndarray, runs: np.ndarray) -> bool:
     """Whether doubles[start:start + count] is all finite for every row (start, count) of
@@ -425,7 +428,10 @@ class Layout:
 
     def doubles(self, data: bytes | memoryview) -> np.ndarray:
         """The payload of one message (after the encapsulation header) read as float64, a
-        read-only array over `data`: where CDR aligns the float64 fields (`double_starts`)."""
+        read-only array over `data`: where CDR aligns the float64 fields (`double_starts`);
+        empty for a message without any (the clock)."""
+        if not self._double_runs.size:
+            return _NO_DOUBLES
         return np.frombuffer(data, '<f8', count=(self.size - 4) // 8, offset=4)
 
     def double_starts(self, names: Iterable[str]) -> np.ndarray:
@@ -448,10 +454,10 @@ class Layout:
                              f'aligned')
         return (offset - 4) // 8
 
-    def finite(self, data: bytes | memoryview) -> bool:
-        """Whether every float64 value of the named fields of one message is finite (the
-        contract's messages have no other floating-point type)."""
-        return not self._double_runs.size or _finite_runs(self.doubles(data), self._double_runs)
+    def finite(self, doubles: np.ndarray) -> bool:
+        """Whether every float64 value of the named fields of one message is finite, from its
+        `doubles` (the contract's messages have no other floating-point type)."""
+        return not doubles.size or _finite_runs(doubles, self._double_runs)
 
     def decode_many(self, messages: list[bytes]) -> np.ndarray:
         """Records of many messages of this layout (a recorded topic), one array."""

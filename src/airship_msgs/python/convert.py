@@ -102,12 +102,14 @@ class MessageCodec:
         (`non_finite`) and what `read` rejects."""
         if not self.layout.fits(data):
             self._explain_misfit(data)
-        if not self.layout.finite(data):
+        doubles = self.layout.doubles(data)
+        if not self.layout.finite(doubles):
             raise Rejected('non_finite', 'NaN or infinite values')
-        return self.read(data)
+        return self.read(data, doubles)
 
-    def read(self, data: bytes | memoryview) -> Arrays:
-        """Core arrays of one message that has the layout, its values finite."""
+    def read(self, data: bytes | memoryview, doubles: np.ndarray) -> Arrays:
+        """Core arrays of one message that has the layout, its values finite; `doubles`: its
+        payload read as float64 (`Layout.doubles`), for the codecs that read from it."""
         return self.from_fields(self.layout.fields(data))
 
     @cached_property
@@ -190,9 +192,9 @@ class OdometryCodec(MessageCodec):
         return {'eta': eta[0], 'nu': nu[0], 'std': std[0]} if single else {'eta': eta, 'nu': nu,
                                                                             'std': std}
 
-    def read(self, data: bytes | memoryview) -> Arrays:
+    def read(self, data: bytes | memoryview, doubles: np.ndarray) -> Arrays:
         """As MessageCodec.read; Rejected for a rotation no filter may fuse."""
-        norm, eta, nu, std = read_odometry(self.layout.doubles(data), self._starts)
+        norm, eta, nu, std = read_odometry(doubles, self._starts)
         _accept_rotation(norm)
         return {'eta': eta, 'nu': nu, 'std': std}
 
@@ -298,9 +300,9 @@ class ReferenceCodec(MessageCodec):
         rows = reference_from_rows(*(fields[name][None] if single else fields[name] for name in names))
         return dict(zip(('eta', 'eta_dot', 'eta_ddot'), (row[0] for row in rows) if single else rows))
 
-    def read(self, data: bytes | memoryview) -> Arrays:
+    def read(self, data: bytes | memoryview, doubles: np.ndarray) -> Arrays:
         """As MessageCodec.read; Rejected for a rotation no controller may track."""
-        norm, eta, eta_dot, eta_ddot = read_reference(self.layout.doubles(data), self._starts)
+        norm, eta, eta_dot, eta_ddot = read_reference(doubles, self._starts)
         _accept_rotation(norm)
         return {'eta': eta, 'eta_dot': eta_dot, 'eta_ddot': eta_ddot}
 
