@@ -155,10 +155,10 @@ class Environment:
         if self._last is not None and self._last[0] == key:
             return self._last[1]
         if params_strengths != self._params_strengths:
-            self._params = self._disturbed_params(strengths)
+            self._params = self._disturbed_params(params_strengths)
             self._params_strengths = params_strengths
         if noise_strengths != self._noise_strengths:
-            self._noise_std = self._disturbed_noise_std(strengths)
+            self._noise_std = self._disturbed_noise_std(noise_strengths)
             self._noise_strengths = noise_strengths
         packed_params = model.packed(self._params)
         packed_params[0]['wind_ned'] = wind_ned
@@ -166,27 +166,30 @@ class Environment:
         self._last = (key, sample)
         return sample
 
-    def _disturbed_params(self, strengths: list[float]) -> np.void:
-        """The parameter record (no wind) with the events' aerodynamic scaling and CG shift at
-        the given strengths."""
+    def _disturbed_params(self, strengths: tuple[float, ...]) -> np.void:
+        """The parameter record (no wind) with the aerodynamic-scaling and CG-shift events
+        (`_params_events`) at the given strengths."""
         aero_scale: dict[str, float] = {}
         r_G = np.array(self._vehicle.r_G, dtype=float)
-        for event, strength in zip(self._events, strengths):
+        for index, strength in zip(self._params_events, strengths):
+            event = self._events[index]
             if strength == 0.0:
                 continue
             if isinstance(event, AerodynamicScaling):
                 for name, factor in event.scale.items():
                     aero_scale[name] = aero_scale.get(name, 1.0) * (1.0 + strength * (factor - 1.0))
-            elif isinstance(event, CgShift):
+            else:
                 r_G += strength * np.asarray(event.delta_r_G_m)
         return model.plant_params(self._vehicle, r_G=r_G, aero_scale=aero_scale)
 
-    def _disturbed_noise_std(self, strengths: list[float]) -> np.ndarray:
-        """Per-axis odometry noise std with the measurement-noise events at the given strengths."""
+    def _disturbed_noise_std(self, strengths: tuple[float, ...]) -> np.ndarray:
+        """Per-axis odometry noise std with the measurement-noise events (`_noise_events`) at the
+        given strengths."""
         noise_var = self._baseline_noise**2
-        for event, strength in zip(self._events, strengths):
-            if strength != 0.0 and isinstance(event, MeasurementNoise):
-                noise_var = noise_var + (strength * navigation_noise_std(event.noise))**2
+        for index, strength in zip(self._noise_events, strengths):
+            if strength != 0.0:
+                added = navigation_noise_std(self._events[index].noise)
+                noise_var = noise_var + (strength * added)**2
         return np.sqrt(noise_var)
 
     def _wind(self, event: Wind, t: float, strength: float) -> np.ndarray:
