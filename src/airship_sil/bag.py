@@ -14,13 +14,11 @@ import json
 import sys
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import yaml
 from airship_msgs.codec import CodecError, decode_tree, message_class
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Connection, MessageDefinitionFormat
 from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -28,6 +26,7 @@ from rosbags.typesys.store import Typestore
 
 from airship_msgs import contract, convert
 from airship_sil.chunks import ChunkError, read_topics
+from airship_sil.mcap_writer import ChunkedMcapWriter
 from airship_sil.runlog import SIGNALS, SOURCES_OF_SIGNALS, RunLog, wrap_pose_angles
 
 #: Uncompressed size at which the writer closes a chunk (bytes); the recorder also closes one
@@ -47,42 +46,43 @@ def typestore() -> Typestore:
 
 
 class ChunkedMcapStorage:
-    """rosbags' storage-writer protocol on the `mcap` library's writer: chunks of up to 1 MiB
-    compressed with zstd (as rosbag2's own MCAP presets do), a CRC of every chunk and of the
-    data section, message indexes and a summary. rosbags' own MCAP writer leaves chunks
-    uncompressed and every CRC 0."""
+    """rosbags' storage-writer protocol on our chunked MCAP writer (`airship_sil.mcap_writer`,
+    the `mcap` library's file laid out a chunk at a time): chunks of up to 1 MiB compressed with
+    zstd (as rosbag2's own MCAP presets do), a CRC of every chunk and of the data section,
+    message indexes and a summary. rosbags' own MCAP writer leaves chunks uncompressed and every
+    CRC 0."""
 
     def __init__(self, path: Path, compression: CompressionMode) -> None:
         del compression                      # compression is the storage's: always zstd chunks
         self.path = path / f'{path.name}.mcap'
         self._file = self.path.open('xb')
-        self._mcap = McapWriter(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD,
-                                enable_crcs=True, enable_data_crcs=True)
-        self._mcap.start(profile='ros2', library='airship-sil')
+        self.mcap = ChunkedMcapWriter(self._file, CHUNK_BYTES, profile='ros2',
+                                      library='airship-sil')
         self._schemas: dict[str, int] = {}
-        self._channels: dict[int, int] = {}
+        #: The MCAP channel id of each rosbags connection id.
+        self.channels: dict[int, int] = {}
 
     def add_msgtype(self, connection: Connection) -> None:
         encoding = 'ros2msg' if connection.msgdef.format == MessageDefinitionFormat.MSG else 'ros2idl'
-        self._schemas[connection.msgtype] = self._mcap.register_schema(
+        self._schemas[connection.msgtype] = self.mcap.register_schema(
             connection.msgtype, encoding, connection.msgdef.data.encode())
 
     def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
-        self._channels[connection.id] = self._mcap.register_channel(
+        self.channels[connection.id] = self.mcap.register_channel(
             connection.topic, 'cdr', self._schemas[connection.msgtype],
             {'offered_qos_profiles': offered_qos_profiles})
 
     def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
-        self._mcap.add_message(self._channels[connection.id], timestamp, bytes(data), timestamp)
+        self.mcap.add_message(self.channels[connection.id], timestamp, bytes(data))
 
     def flush(self) -> None:
         """End the chunk in progress and push it to the file."""
-        self._mcap.flush()
+        self.mcap.flush()
 
     def close(self, version: int, metadata: str) -> None:
         del version
-        self._mcap.add_metadata('rosbag2', {'serialized_metadata': metadata})
-        self._mcap.finish()
+        self.mcap.add_metadata('rosbag2', {'serialized_metadata': metadata})
+        self.mcap.finish()
         self._file.close()
 
     def abort(self) -> None:
@@ -108,17 +108,23 @@ class BagWriter:
         store = typestore()
         self._connections = {name: self._writer.add_connection(name, type_name, typestore=store)
                              for name, type_name in topics.items()}
+        storage = cast(ChunkedMcapStorage, self._writer.storage)
+        self._mcap = storage.mcap
+        self._channels = {name: storage.channels[connection.id]
+                          for name, connection in self._connections.items()}
         self.counts = dict.fromkeys(topics, 0)
 
-    def write(self, topic: str, stamp_ns: int, cdr: bytes | memoryview) -> None:
-        """Append one serialized message stamped `stamp_ns` (sim time, ns)."""
-        self._writer.write(self._connections[topic], stamp_ns, cdr)
+    def write(self, topic: str, stamp_ns: int, cdr: bytes) -> None:
+        """Append one serialized message stamped `stamp_ns` (sim time, ns); straight to the
+        MCAP writer (rosbags' Writer.write looks the connection up in a list: 1.5 us), its
+        counts given to rosbags at `close`."""
+        self._mcap.add_message(self._channels[topic], stamp_ns, cdr)
         self.counts[topic] += 1
 
     def flush(self) -> None:
         """Close the pending MCAP chunk and push it to the file, so that a crash loses nothing
         written before this call (the writer otherwise holds up to a chunk in memory)."""
-        self._writer.storage.flush()
+        self._mcap.flush()
 
     def close(self, custom_data: dict[str, str] | None = None) -> None:
         """Write the MCAP summary and metadata.yaml (with `custom_data`; a run description
@@ -128,6 +134,13 @@ class BagWriter:
             custom_data.update(run_custom_data(json.loads(custom_data.pop(RUN_METADATA_KEY))))
         for key, value in custom_data.items():
             self._writer.set_custom_data(key, value)
+        self._mcap.flush()                       # every message into the statistics
+        statistics = self._mcap.statistics
+        for name, connection in self._connections.items():
+            self._writer.counts[connection.id] = self.counts[name]
+        if statistics.message_count:
+            self._writer.min_timestamp = statistics.message_start_time
+            self._writer.max_timestamp = statistics.message_end_time
         self._writer.close()
 
 

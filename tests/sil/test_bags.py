@@ -99,6 +99,23 @@ def test_the_chunk_reader_reads_what_rosbags_reads(flown) -> None:
         assert list(got.log_times) == [stamp for stamp, _ in messages], topic
 
 
+def test_metadata_yaml_counts_what_the_mcap_file_holds(flown) -> None:
+    """metadata.yaml (rosbags' Reader reads it, as ROS 2 tools do): each topic's count, the
+    start and the duration, against the messages in the MCAP file."""
+    bag, _ = flown
+    counts: dict[str, int] = {}
+    stamps = []
+    with mcap_file(bag).open('rb') as stream:
+        for _, channel, message in make_reader(stream).iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            stamps.append(message.log_time)
+    with Reader(bag) as reader:
+        assert {connection.topic: connection.msgcount for connection in reader.connections
+                if connection.msgcount} == counts
+        assert reader.message_count == len(stamps)
+        assert (reader.start_time, reader.duration) == (min(stamps), max(stamps) - min(stamps) + 1)
+
+
 def test_a_third_party_reader_decodes_every_topic(flown) -> None:
     bag, _ = flown
     seen: dict[str, int] = {}
