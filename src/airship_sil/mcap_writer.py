@@ -1,9 +1,9 @@
 """Writing an MCAP file of many small messages: the file the `mcap` library's Writer makes,
 with a chunk's Message records laid out at once when it closes.
 
-The library's Writer builds a Python record per message (4.6 us each; at 500 Hz the recorder
-writes 11 a step, in the loop's own process when composed). Here a message is three list
-entries until its chunk closes (about 0.6 us); then the chunk's Message records are laid out in
+The library's Writer builds a Python record per message (4.6 us each, 6.3 with rosbags'
+Writer.write around it; at 500 Hz the recorder writes 11 a step, in the loop's own process when
+composed). Here a message is three list entries until its chunk closes (about 0.6 us); then the chunk's Message records are laid out in
 one jitted pass, compressed (zstd, level 3 as the library's) and written with message indexes
 made from arrays. Every other record is written by the library's own record classes, in the
 library's order: tests hold the files to the library's Writer byte for byte (zstd chunks, chunk
