@@ -131,7 +131,10 @@ class ChunkedMcapWriter:
         return channel.id
 
     def add_message(self, channel_id: int, stamp_ns: int, data: bytes) -> None:
-        """Append one message of `channel_id`, log and publish time `stamp_ns` (ns)."""
+        """Append one message of `channel_id`, log and publish time `stamp_ns` (ns, an MCAP
+        uint64: ValueError otherwise, as the library's struct.error)."""
+        if not 0 <= stamp_ns < 1 << 64:
+            raise ValueError(f'log time {stamp_ns} ns: MCAP times are 0 to 2**64 - 1')
         self._pending_channels.append(channel_id)
         self._pending_stamps.append(stamp_ns)
         self._pending_data.append(data)

@@ -218,6 +218,16 @@ def test_bytes_that_do_not_decode_are_codec_errors(data: bytes, reason: str) -> 
         convert.topic_codec(contract.ODOM).decode(data)
 
 
+def test_a_stamp_before_0_is_a_codec_error() -> None:
+    """builtin_interfaces/Time's int32 sec takes it; ROS time and MCAP log times do not."""
+    data = convert.topic_codec(contract.CLOCK).encode(0, {})
+    negative = data[:4] + (-1).to_bytes(4, 'little', signed=True) + data[8:]
+    assert deserialize_message(negative, convert.topic_codec(contract.CLOCK).message_class
+                               ).clock.sec == -1
+    with pytest.raises(codec.CodecError, match='before 0'):
+        codec.stamp_ns(negative)
+
+
 def test_a_sequence_length_past_the_end_is_a_codec_error() -> None:
     reference = convert.topic_codec(contract.REFERENCE)
     data = bytearray(reference.encode(0, {'eta': np.zeros(6), 'eta_dot': np.zeros(6),

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.writer import CompressionType, Writer
@@ -49,3 +50,13 @@ def test_the_same_bytes_as_the_library(sequence: list[tuple[int, int, bytes, boo
     """Any messages (empty ones, stamps out of order, channels in any order), any flushes,
     chunks closed by size (64 bytes: after every message; the schemas alone fill one)."""
     assert written(True, sequence, chunk_size) == written(False, sequence, chunk_size)
+
+
+def test_a_log_time_outside_uint64_is_refused() -> None:
+    """The library's Writer raises struct.error; a jitted layout would wrap it silently."""
+    writer = ChunkedMcapWriter(io.BytesIO(), 1 << 20, 'ros2', 'test')
+    channel = writer.register_channel('/a', 'cdr', writer.register_schema('p/msg/A', 'ros2msg',
+                                                                          b''), {})
+    for stamp in (-1, 1 << 64):
+        with pytest.raises(ValueError, match='MCAP times'):
+            writer.add_message(channel, stamp, b'x')

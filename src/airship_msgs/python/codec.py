@@ -302,10 +302,14 @@ NANOSECONDS = 1_000_000_000
 
 def stamp_ns(data: bytes | memoryview) -> int:
     """The builtin_interfaces/Time that opens every contract message (a header's stamp or the
-    clock), in integer nanoseconds; either byte order."""
+    clock), in integer nanoseconds; either byte order. CodecError for a time before 0, which
+    the message type allows (sec is int32) but ROS time (rclcpp refuses a negative time point)
+    and a bag's log time (MCAP: uint64) do not."""
     if len(data) < 12:
         raise CodecError(f'{len(data)} bytes: too short for a stamp')
     sec, nanosec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
+    if sec < 0:
+        raise CodecError(f'a stamp {sec} s before 0: ROS time is not negative')
     return sec * NANOSECONDS + nanosec
 
 
