@@ -2,7 +2,8 @@
 them (target <= 1.5 s, >= 1M messages/s; the median of READS reads), the metrics (<= 0.2 s; the
 reference's feasibility, which they include, timed on its own before), their size against the bags
 of before (rosbags' own MCAP writer: chunks uncompressed, flushed every 0.02 s), and what the
-recorder pays per message to write them, before and after; all measured in one run.
+recorder pays per message to write them, before and after; the MCAP layer alone, the `mcap`
+library's Writer against ours (`airship_sil.mcap_writer`, the same file); all measured in one run.
 
 The run is the paper scenario in process, written through the nodes' codecs
 (`airship_sil.bag.write_run_bag`, a chunk every 0.25 s of sim time as the recorder does).
@@ -11,20 +12,24 @@ Figures go to benchmarks/results/analysis.json. `python benchmarks/bench_analysi
 
 from __future__ import annotations
 
+import io
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 from results_file import write_results
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
 from airship_controller.trajectory import make_trajectory
 from airship_model.scenario import load_scenario
 from airship_msgs import contract
-from airship_sil.bag import BagWriter, read_run, typestore, write_run_bag
+from airship_sil.bag import CHUNK_BYTES, BagWriter, read_run, typestore, write_run_bag
 from airship_sil.chunks import read_topics
 from airship_sil.loop import run_scenario
+from airship_sil.mcap_writer import ChunkedMcapWriter
 from airship_sil.metrics import feasibility, metrics_document
 from airship_sil.report import write_figures
 from airship_sil.runlog import RunLog
@@ -79,6 +84,35 @@ def writer_cost(messages: list[tuple[str, int, bytes]], directory: Path, new: bo
     return seconds / len(messages), sum(p.stat().st_size for p in directory.iterdir())
 
 
+def mcap_cost(messages: list[tuple[str, int, bytes]], ours: bool) -> float:
+    """Seconds per message to write `messages` as one MCAP file in memory, a chunk every 0.25 s
+    of stamp time as the recorder flushes: the `mcap` library's Writer or ChunkedMcapWriter."""
+    stream = io.BytesIO()
+    writer: McapWriter | ChunkedMcapWriter
+    if ours:
+        writer = ChunkedMcapWriter(stream, CHUNK_BYTES, 'ros2', 'bench')
+    else:
+        writer = McapWriter(stream, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD,
+                            enable_crcs=True, enable_data_crcs=True)
+        writer.start(profile='ros2', library='bench')
+    schema = writer.register_schema('bench/msg/Any', 'ros2msg', b'')
+    channels = {topic: writer.register_channel(topic, 'cdr', schema, {})
+                for topic in dict.fromkeys(topic for topic, _, _ in messages)}
+    add = writer.add_message
+    next_flush = 250_000_000
+    start = time.perf_counter()
+    for topic, stamp, data in messages:
+        if ours:
+            add(channels[topic], stamp, data)
+        else:
+            add(channels[topic], stamp, data, stamp)
+        if stamp >= next_flush:
+            writer.flush()
+            next_flush = stamp + 250_000_000
+    writer.finish()
+    return (time.perf_counter() - start) / len(messages)
+
+
 def main() -> None:
     scenario = load_scenario('paper')
     log = run_scenario(scenario, 'usmc')
@@ -114,6 +148,8 @@ def main() -> None:
     sample = encoded_sample(log, SAMPLE_STEPS)
     before_s, before_bytes = writer_cost(sample, root / 'before', new=False)
     after_s, after_bytes = writer_cost(sample, root / 'after', new=True)
+    library_s = [mcap_cost(sample, ours=False) for _ in range(3)]
+    ours_s = [mcap_cost(sample, ours=True) for _ in range(3)]
     write_results('analysis', {
         'steps': len(recorded['t']), 'messages': messages,
         'bag_size_MB': round(sum(p.stat().st_size for p in bag.iterdir()) / 1e6, 1),
@@ -130,6 +166,8 @@ def main() -> None:
         'sample_messages': len(sample),
         'recorder_write_us_per_message_before': round(before_s * 1e6, 2),
         'recorder_write_us_per_message_after': round(after_s * 1e6, 2),
+        'mcap_write_us_per_message_library_best_of_3': round(min(library_s) * 1e6, 2),
+        'mcap_write_us_per_message_ours_best_of_3': round(min(ours_s) * 1e6, 2),
         'bag_size_after_over_before': round(after_bytes / before_bytes, 3),
         'target_size_ratio': 0.40})
 
