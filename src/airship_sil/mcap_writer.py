@@ -3,11 +3,12 @@ with a chunk's Message records laid out at once when it closes.
 
 The library's Writer builds a Python record per message (4.6 us each, 6.3 with rosbags'
 Writer.write around it; at 500 Hz the recorder writes 11 a step, in the loop's own process when
-composed). Here a message is three list entries until its chunk closes (about 0.6 us); then the chunk's Message records are laid out in
-one jitted pass, compressed (zstd, level 3 as the library's) and written with message indexes
-made from arrays. Every other record is written by the library's own record classes, in the
-library's order: tests hold the files to the library's Writer byte for byte (zstd chunks, chunk
-and data-section CRCs, message indexes, statistics, summary offsets).
+composed). Here a message is three list entries until its chunk closes (about 0.6 us); then the
+chunk's Message records are laid out in one jitted pass, compressed (zstd, level 3 as the
+library's) and written with message indexes made from arrays. Every other record is written
+by the library's own record classes, in the library's order: tests hold the files to the
+library's Writer byte for byte (zstd chunks, chunk and data-section CRCs, message indexes,
+statistics, summary offsets).
 
 The chunk is written in the caller's thread: a writer thread of its own (as rosbag2's recorder
 has) made the composed graph with its recorder slower (six alternating pairs of 8000 steps:
@@ -206,7 +207,8 @@ class ChunkedMcapWriter:
             self._close_chunk()
 
     def _close_chunk(self) -> None:
-        """Write the chunk in progress, its message indexes and its chunk index entry."""
+        """Write the chunk in progress, its message indexes and its chunk index entry, and
+        count its messages into the statistics."""
         if not self._pending_stamps:
             return
         records = self._chunk_records.end()
@@ -214,35 +216,24 @@ class ChunkedMcapWriter:
         size = self._chunk_bytes
         self._pending_channels, self._pending_stamps, self._pending_data = [], [], []
         self._chunk_bytes = 0
-        self._count(channels, stamps)
-        self._write_chunk(records, channels, stamps, data, size)
-
-    def _count(self, channels: list[int], stamps: list[int]) -> None:
-        """The statistics with the messages of a chunk (channel ids, stamps in ns)."""
+        start, end = min(stamps), max(stamps)
+        per_channel = Counter(channels)                          # in order of first message
         statistics = self._statistics
-        first, last = min(stamps), max(stamps)
-        statistics.message_start_time = (first if statistics.message_count == 0
-                                         else min(first, statistics.message_start_time))
-        statistics.message_end_time = max(last, statistics.message_end_time)
+        statistics.message_start_time = (start if statistics.message_count == 0
+                                         else min(start, statistics.message_start_time))
+        statistics.message_end_time = max(end, statistics.message_end_time)
         statistics.message_count += len(stamps)
         counts = statistics.channel_message_counts
-        for channel_id, count in Counter(channels).items():     # in order of first message
+        for channel_id, count in per_channel.items():
             counts[channel_id] = counts.get(channel_id, 0) + count
-
-    def _write_chunk(self, records: bytes, channels: list[int], stamps: list[int],
-                     data: list[bytes], size: int) -> None:
-        """Lay out, compress and write a chunk: its schema and channel `records`, its messages
-        (channel ids, stamps in ns, data), `size` bytes uncompressed."""
-        count = len(stamps)
         uncompressed = np.empty(size, np.uint8)
         uncompressed[:len(records)] = np.frombuffer(records, np.uint8)
-        offsets = np.empty(count, np.int64)
+        offsets = np.empty(len(stamps), np.int64)
         channel_ids, stamps_ns = np.array(channels, np.int64), np.array(stamps, np.int64)
         _lay_out_messages(uncompressed, len(records), np.frombuffer(b''.join(data), np.uint8),
-                          np.fromiter(map(len, data), np.int64, count), channel_ids, stamps_ns,
-                          offsets)
+                          np.fromiter(map(len, data), np.int64, len(data)), channel_ids,
+                          stamps_ns, offsets)
         compressed = zstandard.compress(uncompressed)
-        start, end = min(stamps), max(stamps)
         builder = RecordBuilder()
         Chunk(compression='zstd', data=compressed, message_start_time=start, message_end_time=end,
               uncompressed_crc=zlib.crc32(uncompressed), uncompressed_size=size).write(builder)
@@ -251,19 +242,20 @@ class ChunkedMcapWriter:
         self._write_data(chunk_record)
         index_start = self._stream.tell()
         index_offsets: dict[int, int] = {}
-        indexes = []
-        for channel_id in Counter(channels):                         # in order of first message
+        indexes = bytearray()
+        for channel_id in per_channel:
             mine = channel_ids == channel_id
-            index_offsets[channel_id] = index_start + sum(map(len, indexes))
+            index_offsets[channel_id] = index_start + len(indexes)
             pairs = np.column_stack((stamps_ns[mine], offsets[mine])).astype('<u8').tobytes()
-            indexes.append(_MESSAGE_INDEX_HEADER.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(pairs),
-                                                      channel_id, len(pairs)) + pairs)
-        index_data = b''.join(indexes)
+            indexes += _MESSAGE_INDEX_HEADER.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(pairs),
+                                                  channel_id, len(pairs))
+            indexes += pairs
+        index_data = bytes(indexes)
         self._write_data(index_data)
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=start, message_end_time=end, chunk_start_offset=chunk_start,
             chunk_length=len(chunk_record), message_index_offsets=index_offsets,
             message_index_length=len(index_data), compression='zstd',
             compressed_size=len(compressed), uncompressed_size=size))
-        self._statistics.chunk_count += 1
+        statistics.chunk_count += 1
 
