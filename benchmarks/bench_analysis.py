@@ -16,6 +16,7 @@ import io
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from mcap.writer import CompressionType
@@ -48,6 +49,19 @@ def encoded_sample(log: RunLog, steps: int) -> list[tuple[str, int, bytes]]:
         return [(connection.topic, stamp, bytes(raw)) for connection, stamp, raw in reader.messages()]
 
 
+def write_as_recorded(messages: list[tuple[str, int, bytes]],
+                      write: Callable[[str, int, bytes], None], flush: Callable[[], None],
+                      flush_ns: int) -> None:
+    """`write` each of `messages` (topic, stamp in ns, CDR) and `flush` every `flush_ns` of
+    stamp time, as the recorder does."""
+    next_flush = flush_ns
+    for topic, stamp, data in messages:
+        write(topic, stamp, data)
+        if stamp >= next_flush:
+            flush()
+            next_flush = stamp + flush_ns
+
+
 def writer_cost(messages: list[tuple[str, int, bytes]], directory: Path, new: bool) -> tuple[float, int]:
     """Seconds per message to write `messages` with the recorder's flushes, and the bag's size:
     the new writer (zstd chunks, CRCs, a chunk per 0.25 s) or rosbags' own (before)."""
@@ -73,12 +87,7 @@ def writer_cost(messages: list[tuple[str, int, bytes]], directory: Path, new: bo
 
         def close() -> None:
             plain.close()
-    next_flush = flush_ns
-    for topic, stamp, data in messages:
-        write(topic, stamp, data)
-        if stamp >= next_flush:
-            flush()
-            next_flush = stamp + flush_ns
+    write_as_recorded(messages, write, flush, flush_ns)
     close()
     seconds = time.perf_counter() - start
     return seconds / len(messages), sum(p.stat().st_size for p in directory.iterdir())
@@ -99,16 +108,14 @@ def mcap_cost(messages: list[tuple[str, int, bytes]], ours: bool) -> float:
     channels = {topic: writer.register_channel(topic, 'cdr', schema, {})
                 for topic in dict.fromkeys(topic for topic, _, _ in messages)}
     add = writer.add_message
-    next_flush = 250_000_000
-    start = time.perf_counter()
-    for topic, stamp, data in messages:
+
+    def write(topic: str, stamp: int, data: bytes) -> None:
         if ours:
             add(channels[topic], stamp, data)
         else:
-            add(channels[topic], stamp, data, stamp)
-        if stamp >= next_flush:
-            writer.flush()
-            next_flush = stamp + 250_000_000
+            add(channels[topic], stamp, data, stamp)             # and the publish time
+    start = time.perf_counter()
+    write_as_recorded(messages, write, writer.flush, 250_000_000)
     writer.finish()
     return (time.perf_counter() - start) / len(messages)
 
