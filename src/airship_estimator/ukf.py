@@ -99,14 +99,25 @@ class ObserverConfig:
 
 
 @njit(cache=True)
-def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray,
-                        params: np.void) -> np.ndarray:
-    """Explicit Euler step of the observer's process model over dt seconds (d held)."""
+def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray, params: np.void,
+                        out: np.ndarray | None = None, scratch: np.ndarray | None = None
+                        ) -> np.ndarray:
+    """Explicit Euler step of the observer's process model over dt seconds (d held). Into `out`
+    if given (not `x`); `scratch`: a (9, 6) array it may use (the sigma points share one)."""
+    if out is None:
+        out = np.empty(STATE_SIZE)
+    if scratch is None:
+        scratch = np.empty((9, 6))
     eta = x[:6]
     nu = x[6:12]
-    out = x.copy()
-    out[:6] += dt * model.kinematics(eta, nu)
-    out[6:12] += dt * model.dynamics(eta, nu, applied, params, x[12:])
+    rot = scratch[6:, :3]
+    model.rotation_body_to_ned(eta[3], eta[4], eta[5], rot)
+    eta_dot = model.kinematics(eta, nu, scratch[0], rot)
+    nu_dot = model.dynamics(eta, nu, applied, params, x[12:], scratch[1], rot, scratch[2:5])
+    for i in range(6):
+        out[i] = x[i] + dt * eta_dot[i]
+        out[6 + i] = x[6 + i] + dt * nu_dot[i]
+    out[12:] = x[12:]
     return out
 
 
@@ -132,10 +143,16 @@ def unscented_prediction(x: np.ndarray, covariance: np.ndarray, process_noise: n
     n = x.shape[0]
     lower = np.linalg.cholesky(spread * covariance)
     sigmas = np.empty((2 * n + 1, n))
-    sigmas[0] = observer_transition(x, dt, applied, params)
+    scratch = np.empty((9, 6))
+    point = np.empty(n)
+    observer_transition(x, dt, applied, params, sigmas[0], scratch)
     for k in range(n):
-        sigmas[k + 1] = observer_transition(x + lower[:, k], dt, applied, params)
-        sigmas[n + k + 1] = observer_transition(x - lower[:, k], dt, applied, params)
+        for i in range(n):
+            point[i] = x[i] + lower[i, k]
+        observer_transition(point, dt, applied, params, sigmas[k + 1], scratch)
+        for i in range(n):
+            point[i] = x[i] - lower[i, k]
+        observer_transition(point, dt, applied, params, sigmas[n + k + 1], scratch)
     offsets = sigmas - sigmas[0]
     _wrap_angle_columns(offsets)
     mean = sigmas[0] + mean_weights @ offsets

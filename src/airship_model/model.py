@@ -14,6 +14,9 @@ parameters (a disturbed one, the nominal one) is another record. Pass `np.void` 
 at every step (`rk4_step`, `true_lumped_uncertainty`, `actuator_lag_exact`, the observer's
 prediction, the control step) take the record packed in a one-element array (`packed`): numba
 fingerprints a bare record's 52 fields at every call, 4-5 us, and an array's dtype once.
+The terms of the state derivative take an optional `out` (and R(eta), and a scratch) so that the
+observer's 37 transitions a step and the plant's four RK4 stages write into buffers made once a
+call: a small array costs numba about 70 ns to allocate, and a transition made some fifteen.
 """
 
 from __future__ import annotations
@@ -116,22 +119,27 @@ def plant_params(
 
 
 @njit(cache=True)
-def mat_vec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """a @ x for small matrices as a plain loop (numba sends `@` to BLAS: about 1 us a call)."""
-    out = np.zeros(a.shape[0])
+def mat_vec(a: np.ndarray, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """a @ x for small matrices as a plain loop (numba sends `@` to BLAS: about 1 us a call),
+    into `out` if given (it must not be `x`)."""
+    if out is None:
+        out = np.empty(a.shape[0])
     for i in range(a.shape[0]):
+        total = 0.0
         for j in range(a.shape[1]):
-            out[i] += a[i, j] * x[j]
+            total += a[i, j] * x[j]
+        out[i] = total
     return out
 
 
 @njit(cache=True)
-def rotation_body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """R = Rz(psi) Ry(theta) Rx(phi): body FRD -> earth NED."""
+def rotation_body_to_ned(phi: float, theta: float, psi: float,
+                         out: np.ndarray | None = None) -> np.ndarray:
+    """R = Rz(psi) Ry(theta) Rx(phi): body FRD -> earth NED (into the 3x3 `out` if given)."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    rot = np.empty((3, 3))
+    rot = np.empty((3, 3)) if out is None else out
     rot[0, 0] = cp * ct
     rot[0, 1] = cp * st * sf - sp * cf
     rot[0, 2] = cp * st * cf + sp * sf
@@ -188,14 +196,18 @@ def kinematics_matrix_rate(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def kinematics(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+def kinematics(eta: np.ndarray, nu: np.ndarray, out: np.ndarray | None = None,
+               rot: np.ndarray | None = None) -> np.ndarray:
     """eta_dot = J(eta) nu: NED position rate (m/s) and Euler angle rates (rad/s); the product
-    of `kinematics_matrix` written out, since it runs 37 times a step in the observer."""
-    rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
+    of `kinematics_matrix` written out, since it runs 37 times a step in the observer. Into
+    `out` if given; `rot`: R(eta) if already made (`rotation_body_to_ned`)."""
+    if rot is None:
+        rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
     cf, sf = math.cos(eta[3]), math.sin(eta[3])
     ct, tt = math.cos(eta[4]), math.tan(eta[4])
     p, q, r = nu[3], nu[4], nu[5]
-    out = np.empty(6)
+    if out is None:
+        out = np.empty(6)
     for i in range(3):
         out[i] = rot[i, 0] * nu[0] + rot[i, 1] * nu[1] + rot[i, 2] * nu[2]
     out[3] = p + sf * tt * q + cf * tt * r
@@ -205,19 +217,14 @@ def kinematics(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for 3-vectors (numba's np.cross is about 10x slower on these)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-@njit(cache=True)
-def coriolis_centrifugal(nu: np.ndarray, params: np.void) -> np.ndarray:
+def coriolis_centrifugal(nu: np.ndarray, params: np.void,
+                         out: np.ndarray | None = None) -> np.ndarray:
     """F_d(nu): Coriolis and centrifugal generalized force, body FRD (N, N m).
 
     With m_t = (m + a11, m + a22, m + a33) and J_t = J_cv + diag(a44, a55, a66):
     F = -w x (m_t o v) - m w x (w x r_G);  T = -w x (J_t w) - m r_G x (w x v).
-    The hull's Munk moment is not here: it is in the aerodynamics (C*1 terms).
+    The hull's Munk moment is not here: it is in the aerodynamics (C*1 terms). Into `out` if
+    given.
     """
     p = params
     u, v, w, wp, wq, wr = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
@@ -230,7 +237,8 @@ def coriolis_centrifugal(nu: np.ndarray, params: np.void) -> np.ndarray:
     # w x r_G, then w x (w x r_G); w x v, then r_G x (w x v)
     ax, ay, az = wq * gz - wr * gy, wr * gx - wp * gz, wp * gy - wq * gx
     bx, by, bz = wq * w - wr * v, wr * u - wp * w, wp * v - wq * u
-    out = np.empty(6)
+    if out is None:
+        out = np.empty(6)
     out[0] = -(wq * mw - wr * mv) - p.m * (wq * az - wr * ay)
     out[1] = -(wr * mu - wp * mw) - p.m * (wr * ax - wp * az)
     out[2] = -(wp * mv - wq * mu) - p.m * (wp * ay - wq * ax)
@@ -241,33 +249,44 @@ def coriolis_centrifugal(nu: np.ndarray, params: np.void) -> np.ndarray:
 
 
 @njit(cache=True)
-def aerostatics(eta: np.ndarray, params: np.void) -> np.ndarray:
+def aerostatics(eta: np.ndarray, params: np.void, out: np.ndarray | None = None) -> np.ndarray:
     """G(eta) = [(W - B) g_b, W r_G x g_b], body FRD (N, N m): weight at the CG, buoyancy at the CV,
-    with g_b = (-sin theta, sin phi cos theta, cos phi cos theta) the down direction in body axes."""
+    with g_b = (-sin theta, sin phi cos theta, cos phi cos theta) the down direction in body axes.
+    Into `out` if given."""
     p = params
     phi, theta = eta[3], eta[4]
-    g_b = np.array([-math.sin(theta), math.sin(phi) * math.cos(theta),
-                    math.cos(phi) * math.cos(theta)])
-    moment = cross(p.r_G, g_b)
-    out = np.empty(6)
-    for i in range(3):
-        out[i] = (p.W - p.B) * g_b[i]
-        out[3 + i] = p.W * moment[i]
+    gx, gy, gz = -math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)
+    rx, ry, rz = p.r_G[0], p.r_G[1], p.r_G[2]
+    if out is None:
+        out = np.empty(6)
+    net = p.W - p.B
+    out[0], out[1], out[2] = net * gx, net * gy, net * gz
+    out[3] = p.W * (ry * gz - rz * gy)
+    out[4] = p.W * (rz * gx - rx * gz)
+    out[5] = p.W * (rx * gy - ry * gx)
     return out
 
 
 @njit(cache=True)
-def air_relative_velocity(eta: np.ndarray, nu: np.ndarray, wind_ned: np.ndarray) -> np.ndarray:
-    """nu_r = nu - [R^T v_wind; 0]: body velocity relative to the air (m/s, rad/s, body FRD)."""
-    rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
-    nu_r = nu.copy()
+def air_relative_velocity(eta: np.ndarray, nu: np.ndarray, wind_ned: np.ndarray,
+                          out: np.ndarray | None = None, rot: np.ndarray | None = None
+                          ) -> np.ndarray:
+    """nu_r = nu - [R^T v_wind; 0]: body velocity relative to the air (m/s, rad/s, body FRD).
+    Into `out` if given; `rot`: R(eta) if already made."""
+    if rot is None:
+        rot = rotation_body_to_ned(eta[3], eta[4], eta[5])
+    if out is None:
+        out = np.empty(6)
+    nu_r = out
+    nu_r[:] = nu
     for i in range(3):
         nu_r[i] -= rot[0, i] * wind_ned[0] + rot[1, i] * wind_ned[1] + rot[2, i] * wind_ned[2]
     return nu_r
 
 
 @njit(cache=True)
-def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray:
+def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void,
+                 out: np.ndarray | None = None) -> np.ndarray:
     """A(nu_r, delta): aerodynamic force and moment, body FRD (N, N m).
 
     q = 1/2 rho Va^2, alpha = atan2(w_r, u_r), beta = asin(v_r / Va); surfaces from the applied
@@ -278,6 +297,7 @@ def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray
     L = q[CL2 sin(b)|sin(b)| + CL3 da] - Lp_lin Va p - Kpp |p| p
     M = q[CM1 cos(a/2) sin2a + CM2 sin2a + CM3 sin(a)|sin(a)| + CM4 de] - Mq_lin Va q - Kqq |q| q
     N = q[CN1 cos(b/2) sin2b + CN2 sin2b + CN3 sin(b)|sin(b)| + CN4 dr] - Mq_lin Va r - Kqq |r| r
+    Into `out` if given.
     """
     c = params
     u_r, v_r, w_r = nu_r[0], nu_r[1], nu_r[2]
@@ -298,7 +318,8 @@ def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray
     cb = math.cos(beta)
     s2a, s2b = math.sin(2.0 * alpha), math.sin(2.0 * beta)
     ca2, cb2 = math.cos(0.5 * alpha), math.cos(0.5 * beta)
-    out = np.empty(6)
+    if out is None:
+        out = np.empty(6)
     out[0] = qbar * (c.CX1 * ca * abs(ca) * cb * cb
                      + c.CX2 * (s2a * math.sin(0.5 * alpha) + s2b * math.sin(0.5 * beta)))
     out[1] = qbar * (c.CY1 * cb2 * s2b + c.CY2 * s2b + c.CY3 * sb * abs(sb) + c.CY4 * dr)
@@ -315,14 +336,15 @@ def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray
 
 
 @njit(cache=True)
-def propulsion(u: np.ndarray, params: np.void) -> np.ndarray:
+def propulsion(u: np.ndarray, params: np.void, out: np.ndarray | None = None) -> np.ndarray:
     """P(u) = [T cos mu, Tt, -T sin mu, -zt Tt, T (zp cos mu + xp sin mu), xt Tt], body FRD
     (N, N m): main thrust T tilted by mu about body y at (xp, +-yp, zp), tail rotor Tt along +y at
-    (xt, 0, zt). The surface deflections act through `aerodynamics`."""
+    (xt, 0, zt). The surface deflections act through `aerodynamics`. Into `out` if given."""
     p = params
     thrust, tilt, tail = u[0], u[1], u[5]
     ct, st = math.cos(tilt), math.sin(tilt)
-    out = np.empty(6)
+    if out is None:
+        out = np.empty(6)
     out[0] = thrust * ct
     out[1] = tail
     out[2] = -thrust * st
@@ -333,23 +355,44 @@ def propulsion(u: np.ndarray, params: np.void) -> np.ndarray:
 
 
 @njit(cache=True)
-def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray,
-                      params: np.void) -> np.ndarray:
-    """F_d(nu) + A(nu_r, delta) + G(eta) + P(u): the right-hand side of M nu_dot, body FRD."""
-    nu_r = air_relative_velocity(eta, nu, params.wind_ned)
-    out = coriolis_centrifugal(nu, params)
-    out += aerodynamics(nu_r, u, params)
-    out += aerostatics(eta, params)
-    out += propulsion(u, params)
+def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
+                      out: np.ndarray | None = None, rot: np.ndarray | None = None,
+                      scratch: np.ndarray | None = None) -> np.ndarray:
+    """F_d(nu) + A(nu_r, delta) + G(eta) + P(u): the right-hand side of M nu_dot, body FRD.
+    Into `out` if given; `rot`: R(eta) if already made; `scratch`: two rows of 6 it may use."""
+    if scratch is None:
+        scratch = np.empty((2, 6))
+    nu_r, term = scratch[0], scratch[1]
+    air_relative_velocity(eta, nu, params.wind_ned, nu_r, rot)
+    out = coriolis_centrifugal(nu, params, out)
+    aerodynamics(nu_r, u, params, term)
+    _add(out, term)
+    aerostatics(eta, params, term)
+    _add(out, term)
+    propulsion(u, params, term)
+    _add(out, term)
     return out
 
 
 @njit(cache=True)
+def _add(total: np.ndarray, term: np.ndarray) -> None:
+    """total += term, in place, without numba's temporary."""
+    for i in range(total.shape[0]):
+        total[i] += term[i]
+
+
+@njit(cache=True)
 def dynamics(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
-             lumped_uncertainty: np.ndarray) -> np.ndarray:
+             lumped_uncertainty: np.ndarray, out: np.ndarray | None = None,
+             rot: np.ndarray | None = None, scratch: np.ndarray | None = None) -> np.ndarray:
     """nu_dot = M^-1 (F_d + A + G + P(u) + d), body FRD (m/s^2, rad/s^2); d is the lumped
-    uncertainty (N, N m), zero for the true plant, estimated by the observer."""
-    return mat_vec(params.M_inv, generalized_force(eta, nu, u, params) + lumped_uncertainty)
+    uncertainty (N, N m), zero for the true plant, estimated by the observer. Into `out` if
+    given; `rot`: R(eta) if already made; `scratch`: three rows of 6 it may use."""
+    if scratch is None:
+        scratch = np.empty((3, 6))
+    force = generalized_force(eta, nu, u, params, scratch[2], rot, scratch[:2])
+    _add(force, lumped_uncertainty)
+    return mat_vec(params.M_inv, force, out)
 
 
 @njit(cache=True)
@@ -370,17 +413,26 @@ def actuator_lag_exact(u_applied: np.ndarray, u_command: np.ndarray, dt: float,
 
 
 @njit(cache=True)
-def plant_rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.void) -> np.ndarray:
+def plant_rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.void,
+              out: np.ndarray | None = None, scratch: np.ndarray | None = None) -> np.ndarray:
     """x_dot = f(t, x, u, params) for x = [eta, nu, applied actuators] and command u
-    (python-control convention; the model is time-invariant, the time comes in via params)."""
+    (python-control convention; the model is time-invariant, the time comes in via params).
+    Into `out` if given (not `x`); `scratch`: a (7, 6) array it may use."""
+    if out is None:
+        out = np.empty(STATE_SIZE)
+    if scratch is None:
+        scratch = np.empty((7, 6))
     eta = x[:6]
     nu = x[6:12]
     applied = x[12:]
-    x_dot = np.empty(STATE_SIZE)
-    x_dot[:6] = kinematics(eta, nu)
-    x_dot[6:12] = dynamics(eta, nu, applied, params, np.zeros(6))
-    x_dot[12:] = actuator_rate(applied, u, params)
-    return x_dot
+    rot = scratch[4:, :3]
+    rotation_body_to_ned(eta[3], eta[4], eta[5], rot)
+    kinematics(eta, nu, out[:6], rot)
+    no_uncertainty = scratch[3]
+    no_uncertainty[:] = 0.0
+    dynamics(eta, nu, applied, params, no_uncertainty, out[6:12], rot, scratch[:3])
+    out[12:] = actuator_rate(applied, u, params)
+    return out
 
 
 @njit(cache=True)
@@ -389,11 +441,24 @@ def rk4_step(t: float, x: np.ndarray, u: np.ndarray, h: float, packed_params: np
     """One classical Runge-Kutta step of `plant_rhs` over h seconds, command and params held
     (`packed_params`: see `packed`)."""
     params = packed_params[0]
-    k1 = plant_rhs(t, x, u, params)
-    k2 = plant_rhs(t + 0.5 * h, x + 0.5 * h * k1, u, params)
-    k3 = plant_rhs(t + 0.5 * h, x + 0.5 * h * k2, u, params)
-    k4 = plant_rhs(t + h, x + h * k3, u, params)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    n = x.shape[0]
+    rates = np.empty((4, n))                       # k1 .. k4
+    point = np.empty(n)
+    scratch = np.empty((7, 6))
+    k1 = plant_rhs(t, x, u, params, rates[0], scratch)
+    for i in range(n):
+        point[i] = x[i] + 0.5 * h * k1[i]
+    k2 = plant_rhs(t + 0.5 * h, point, u, params, rates[1], scratch)
+    for i in range(n):
+        point[i] = x[i] + 0.5 * h * k2[i]
+    k3 = plant_rhs(t + 0.5 * h, point, u, params, rates[2], scratch)
+    for i in range(n):
+        point[i] = x[i] + h * k3[i]
+    k4 = plant_rhs(t + h, point, u, params, rates[3], scratch)
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    return out
 
 
 @njit(cache=True)

@@ -7,11 +7,13 @@ import pytest
 
 from airship_estimator.ukf import (
     MAX_CONSECUTIVE_RESETS,
+    STATE_SIZE,
     LumpedUncertaintyObserver,
     ObserverDivergedError,
     load_observer_config,
     observer_transition,
 )
+from airship_model import model
 from airship_model.scenario import load_scenario
 from airship_model.vehicle import Vehicle
 from airship_sim.plant import Plant
@@ -185,3 +187,21 @@ def test_a_prediction_made_ahead_is_used_when_its_stamp_comes_and_only_then(
     predicted_ahead().observe(4_000_000, *samples[2][1:3])       # the stamp expected: used
     with pytest.raises(AssertionError, match='predicted again'):
         predicted_ahead().observe(5_000_000, *samples[2][1:3])   # another: predicted anew
+
+
+def test_the_transition_into_shared_buffers_is_the_euler_step_bit_for_bit(params: np.void) -> None:
+    """The 37 sigma points share one scratch and write into the sigma array: each is still
+    x + dt [J nu, nu_dot] of the allocating kinematics and dynamics, whatever the scratch held."""
+    rng = np.random.default_rng(5)
+    scratch = rng.normal(0, 1e6, (9, 6))                  # left dirty from call to call
+    out = np.empty(STATE_SIZE)
+    for _ in range(100):
+        x = np.concatenate([rng.normal(0, [50, 50, 20, 0.3, 0.3, 3]),
+                            rng.normal(0, [3, 1, 1, 0.2, 0.2, 0.3]), rng.normal(0, 20, 6)])
+        applied, dt = rng.normal(0, 1, 6), rng.uniform(1e-4, 0.05)
+        euler = x.copy()
+        euler[:6] += dt * model.kinematics(x[:6], x[6:12])
+        euler[6:12] += dt * model.dynamics(x[:6], x[6:12], applied, params, x[12:])
+        observer_transition(x, dt, applied, params, out, scratch)
+        np.testing.assert_array_equal(out, euler)
+        np.testing.assert_array_equal(observer_transition(x, dt, applied, params), euler)

@@ -144,3 +144,32 @@ def test_rk4_error_falls_16_times_when_the_step_is_halved(params: np.void) -> No
     fine = simulate(params, x0, command, 2.0, step_s=0.01)[-1]
     ratio = np.linalg.norm(coarse - reference) / np.linalg.norm(fine - reference)
     assert 12.0 < ratio < 20.0
+
+
+def random_state(rng: np.random.Generator) -> np.ndarray:
+    """A state of the flight envelope: pose, body velocities and applied actuators."""
+    return np.concatenate([rng.normal(0, [50, 50, 20, 0.3, 0.3, 3]),
+                           rng.normal(0, [3, 1, 1, 0.2, 0.2, 0.3]), rng.normal(0, 1, 6)])
+
+
+def test_rk4_and_plant_rhs_into_buffers_are_the_textbook_step_bit_for_bit(params: np.void) -> None:
+    """rk4_step writes its stages into buffers it reuses (no allocation per term); its result
+    is the classical formula over the allocating plant_rhs, to the last bit, wind included; and
+    plant_rhs into buffers is the allocating one whatever its scratch held."""
+    rng = np.random.default_rng(4)
+    scratch, rate = rng.normal(0, 1e6, (7, 6)), np.empty(model.STATE_SIZE)
+    windy = params.copy()
+    windy['wind_ned'] = [2.0, -1.0, 0.3]
+    for record in (params, windy):
+        packed_params = model.packed(record)
+        for _ in range(50):
+            x, command, h = random_state(rng), rng.normal(0, 1, 6), 0.002
+            k1 = model.plant_rhs(0.0, x, command, record)
+            k2 = model.plant_rhs(h / 2, x + 0.5 * h * k1, command, record)
+            k3 = model.plant_rhs(h / 2, x + 0.5 * h * k2, command, record)
+            k4 = model.plant_rhs(h, x + h * k3, command, record)
+            textbook = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            np.testing.assert_array_equal(model.rk4_step(0.0, x, command, h, packed_params),
+                                          textbook)
+            model.plant_rhs(0.0, x, command, record, rate, scratch)
+            np.testing.assert_array_equal(rate, k1)
