@@ -13,7 +13,12 @@ from __future__ import annotations
 
 from typing import Any, NoReturn
 
-from airship_estimator.ukf import LumpedUncertaintyObserver, ObserverConfig, load_observer_config
+from airship_estimator.ukf import (
+    LumpedUncertaintyObserver,
+    ObserverConfig,
+    ObserverEstimate,
+    load_observer_config,
+)
 from airship_model.vehicle import Vehicle, load_vehicle
 from airship_msgs import contract
 from airship_runtime.step import Arrays
@@ -24,8 +29,7 @@ class ObserverStep:
 
     def __init__(self, vehicle: Vehicle, config: ObserverConfig) -> None:
         self.observer = LumpedUncertaintyObserver(vehicle, config)
-        self._nis = 0.0
-        self._resets = 0
+        self._estimate: ObserverEstimate | None = None
         LumpedUncertaintyObserver.compile(vehicle, self.observer.config)
 
     @classmethod
@@ -39,7 +43,7 @@ class ObserverStep:
             self.observer.command(command['u'])
         odometry = inputs[contract.ODOM.name]
         estimate = self.observer.observe(stamp, odometry['eta'], odometry['nu'], odometry['std'])
-        self._nis, self._resets = estimate.innovation_nis, estimate.covariance_resets
+        self._estimate = estimate
         return {contract.ESTIMATE_ODOM.name: {
                     'eta': estimate.eta, 'nu': estimate.nu,
                     'covariance': estimate.state_covariance},
@@ -52,7 +56,9 @@ class ObserverStep:
         self.observer.predict_ahead()
 
     def status(self) -> dict[str, object]:
-        return {'innovation_nis': f'{self._nis:.2f}', 'covariance_resets': self._resets}
+        estimate = self._estimate
+        return {'innovation_nis': f'{estimate.innovation_nis if estimate else 0.0:.2f}',
+                'covariance_resets': estimate.covariance_resets if estimate else 0}
 
 
 def main() -> NoReturn:

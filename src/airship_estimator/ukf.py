@@ -186,6 +186,15 @@ def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: n
     return (posterior, 0.5 * (updated + updated.T), system, system_inv, gain, innovation)
 
 
+@njit(cache=True)
+def all_finite(values: np.ndarray) -> bool:
+    """Whether every value of a vector is finite (a third of numpy's reduction here)."""
+    for value in values:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
 def wrap_angles(values: np.ndarray) -> np.ndarray:
     """Wrap the Euler-angle columns (3:6 of the last axis) to [-pi, pi), rad, in place."""
     values[..., ANGLES] = (values[..., ANGLES] + np.pi) % (2.0 * np.pi) - np.pi
@@ -272,8 +281,9 @@ def stock_ukf(dt: float, config: ObserverConfig, params: np.void) -> UnscentedKa
 @dataclass(frozen=True)
 class ObserverEstimate:
     """The observer's output at time t (s): eta (NED), nu (body FRD), the lumped uncertainty d
-    (N, N m, body FRD), the covariance of [eta, nu] (12x12) and of d (6x6), the normalised
-    innovation squared of the last update and how many covariance resets happened so far."""
+    (N, N m, body FRD), the covariance of [eta, nu] (12x12) and of d (6x6), how many covariance
+    resets happened so far, and the last update's innovation y and S^-1 (the filter's own
+    arrays, not to be written), from which `innovation_nis`."""
 
     t: float
     eta: np.ndarray
@@ -281,8 +291,15 @@ class ObserverEstimate:
     lumped_uncertainty: np.ndarray
     state_covariance: np.ndarray
     lumped_uncertainty_covariance: np.ndarray
-    innovation_nis: float
     covariance_resets: int
+    innovation: np.ndarray
+    innovation_covariance_inverse: np.ndarray
+
+    @property
+    def innovation_nis(self) -> float:
+        """The normalised innovation squared of the last update, y^T S^-1 y (made when asked:
+        the node reports it once a second)."""
+        return float(self.innovation @ self.innovation_covariance_inverse @ self.innovation)
 
 
 #: Covariance resets on this many odometry samples in a row end the run: the filter is no
@@ -404,20 +421,20 @@ class LumpedUncertaintyObserver:
         self._step_ns = None if self._stamp_ns is None else stamp_ns - self._stamp_ns
         self._stamp_ns = stamp_ns
         self._last_measurement = z
-        nis = float(ukf.y @ ukf.SI @ ukf.y)
         return ObserverEstimate(stamp_ns / 1e9, ukf.x[:6].copy(), ukf.x[6:12].copy(), ukf.x[12:].copy(),
-                                ukf.P[:12, :12].copy(), ukf.P[12:, 12:].copy(), nis,
-                                self.covariance_resets)
+                                ukf.P[:12, :12].copy(), ukf.P[12:, 12:].copy(),
+                                self.covariance_resets, ukf.y, ukf.SI)
 
     def _measurement_noise(self, std: np.ndarray | None) -> np.ndarray:
         """R from the odometry's per-axis std (rebuilt only when its bytes change), else the
         default."""
-        if std is None or not std.any():
+        if std is None:
             return self._default_r
         key = std.tobytes()
         if key != self._r_key:
             self._r_key = key
-            self._r = np.diag(np.maximum(np.asarray(std, dtype=float), 1e-9) ** 2)
+            self._r = (np.diag(np.maximum(np.asarray(std, dtype=float), 1e-9) ** 2) if std.any()
+                       else self._default_r)
         return self._r
 
     def _guarded(self, step: Any, fallback: Any) -> None:
@@ -434,7 +451,7 @@ class LumpedUncertaintyObserver:
             except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
                 fallback()
                 ukf.P = self._p0.copy()
-        if not math.isfinite(ukf.x.sum()):
+        if not all_finite(ukf.x):
             self.covariance_resets += 1
             ukf.x = np.concatenate([self._last_measurement, np.zeros(6)])
             ukf.P = self._p0.copy()
