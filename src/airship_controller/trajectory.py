@@ -9,6 +9,7 @@ reference acceleration V^2 kappa are continuous (the reference is C2). Positions
 
 from __future__ import annotations
 
+import bisect
 import csv
 import math
 from dataclasses import dataclass
@@ -85,6 +86,7 @@ class Path2D:
         self.closed = closed
         self.altitude = altitude
         self.starts_s = np.concatenate([[0.0], np.cumsum([s.length_m for s in self.segments])])
+        self._starts = self.starts_s.tolist()          # for bisect: a third of searchsorted
         self.length_m = float(self.starts_s[-1])
         positions = [np.asarray(start_ned, dtype=float)]
         headings = [start_heading]
@@ -119,9 +121,9 @@ class Path2D:
             s %= self.length_m
         else:
             s = min(s, self.length_m)
-        index = min(int(np.searchsorted(self.starts_s, s, side='right')) - 1, len(self.segments) - 1)
+        index = min(bisect.bisect_right(self._starts, s) - 1, len(self.segments) - 1)
         segment = self.segments[index]
-        sigma = s - float(self.starts_s[index])
+        sigma = s - self._starts[index]
         psi0 = self._headings[index]
         c0, s0 = math.cos(psi0), math.sin(psi0)
         forward, right = segment.displacement(sigma)

@@ -186,15 +186,6 @@ def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: n
     return (posterior, 0.5 * (updated + updated.T), system, system_inv, gain, innovation)
 
 
-@njit(cache=True)
-def all_finite(values: np.ndarray) -> bool:
-    """Whether every value of a vector is finite (a third of numpy's reduction here)."""
-    for value in values:
-        if not math.isfinite(value):
-            return False
-    return True
-
-
 def wrap_angles(values: np.ndarray) -> np.ndarray:
     """Wrap the Euler-angle columns (3:6 of the last axis) to [-pi, pi), rad, in place."""
     values[..., ANGLES] = (values[..., ANGLES] + np.pi) % (2.0 * np.pi) - np.pi
@@ -451,7 +442,7 @@ class LumpedUncertaintyObserver:
             except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
                 fallback()
                 ukf.P = self._p0.copy()
-        if not all_finite(ukf.x):
+        if not model.all_finite(ukf.x):
             self.covariance_resets += 1
             ukf.x = np.concatenate([self._last_measurement, np.zeros(6)])
             ukf.P = self._p0.copy()

@@ -133,6 +133,23 @@ def mat_vec(a: np.ndarray, x: np.ndarray, out: np.ndarray | None = None) -> np.n
 
 
 @njit(cache=True)
+def all_finite(values: np.ndarray) -> bool:
+    """Whether every value of a vector is finite (a third of numpy's reduction here)."""
+    for value in values:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@njit(cache=True)
+def wrap_euler_angles(eta: np.ndarray) -> None:
+    """Wrap the Euler angles eta[3:6] of a pose (or a state that starts with one) to
+    [-pi, pi), rad, in place."""
+    for i in range(3, 6):
+        eta[i] = (eta[i] + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
 def rotation_body_to_ned(phi: float, theta: float, psi: float,
                          out: np.ndarray | None = None) -> np.ndarray:
     """R = Rz(psi) Ry(theta) Rx(phi): body FRD -> earth NED (into the 3x3 `out` if given)."""

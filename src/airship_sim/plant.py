@@ -32,11 +32,6 @@ class Odometry:
     std: np.ndarray
 
 
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles to [-pi, pi), rad."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
-
-
 class Plant:
     """True plant: state x = [eta, nu, applied actuators], sim time t_k = k h.
 
@@ -84,12 +79,12 @@ class Plant:
     def step(self, command: np.ndarray) -> None:
         """Integrate one step with actuator command u (N, rad; clipped and lagged by the plant)."""
         x = model.rk4_step(self.t, self.x, command, self.step_s, self._sample.packed_params)
-        if not np.all(np.isfinite(x)) or abs(x[4]) > MAX_PITCH_RAD:
+        if not model.all_finite(x) or abs(x[4]) > MAX_PITCH_RAD:
             raise PlantDivergedError(
                 f'the plant diverged at t = {self.t + self.step_s:.3f} s: pitch '
                 f'{math.degrees(x[4]):.1f} deg (limit {math.degrees(MAX_PITCH_RAD):.0f}), '
                 f'state {np.array2string(x[:12], precision=3)}')
-        x[3:6] = wrap_angle(x[3:6])
+        model.wrap_euler_angles(x)
         self.x = x
         self.k += 1
         self._sample = self.environment.sample(self.t)
@@ -103,7 +98,7 @@ class Plant:
         std = self._sample.noise_std
         noise = self.environment.noise_rng.standard_normal(12) * std
         eta = self.x[:6] + noise[:6]
-        eta[3:] = wrap_angle(eta[3:])
+        model.wrap_euler_angles(eta)
         return Odometry(self.t, eta, self.x[6:12] + noise[6:], std.copy())
 
     def applied_actuators(self) -> np.ndarray:
