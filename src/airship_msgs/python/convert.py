@@ -49,13 +49,16 @@ class Rejected(CodecError):
         self.reason = reason
 
 
-def _covariance(arrays: Arrays, size: int) -> np.ndarray:
-    """The (size, size) `covariance` of core arrays, else the diagonal of their per-axis `std`,
-    else zeros."""
+def _covariance(arrays: Arrays, diagonal: np.ndarray) -> np.ndarray:
+    """The (n, n) `covariance` of core arrays, else their per-axis `std` squared on the
+    diagonal of `diagonal` (a codec's zero (n, n) buffer, written in place: the writer reads it
+    at once; np.diag made a new matrix at every encode), else zeros."""
     if 'covariance' in arrays:
         return np.asarray(arrays['covariance'], dtype=float)
+    size = diagonal.shape[0]
     if 'std' in arrays:
-        return np.diag(np.asarray(arrays['std'], dtype=float) ** 2)
+        np.square(np.asarray(arrays['std'], dtype=float), out=diagonal.reshape(-1)[::size + 1])
+        return diagonal
     return np.zeros((size, size))
 
 
@@ -179,9 +182,15 @@ class OdometryCodec(MessageCodec):
         return {'header': {'frame_id': ODOM_FRAME}, 'child_frame_id': BASE_LINK_FRAME,
                 'pose': {'pose': {'orientation': IDENTITY_ROTATION}}}
 
+    @cached_property
+    def _std_covariance(self) -> np.ndarray:
+        """The buffer for a covariance given as `std` (`_covariance`), [eta, nu]."""
+        return np.zeros((12, 12))
+
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         write_odometry_fields(np.asarray(arrays['eta'], dtype=float),
-                              np.asarray(arrays['nu'], dtype=float), _covariance(arrays, 12),
+                              np.asarray(arrays['nu'], dtype=float),
+                              _covariance(arrays, self._std_covariance),
                               *(fields[name] for name in self.fields))
 
     def from_fields(self, fields: Any) -> Arrays:
@@ -206,9 +215,15 @@ class LumpedUncertaintyCodec(MessageCodec):
     type_name = 'airship_msgs/msg/LumpedUncertainty'
     fields = {'wrench': 'wrench', 'covariance': 'covariance'}
 
+    @cached_property
+    def _std_covariance(self) -> np.ndarray:
+        """The buffer for a covariance given as `std` (`_covariance`), d."""
+        return np.zeros((6, 6))
+
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         write_body_wrench_fields(np.asarray(arrays['lumped_uncertainty'], dtype=float),
-                                 _covariance(arrays, 6), fields['wrench'], fields['covariance'])
+                                 _covariance(arrays, self._std_covariance), fields['wrench'],
+                                 fields['covariance'])
 
     def from_fields(self, fields: Any) -> Arrays:
         wrench = fields['wrench']           # FLU <-> FRD flips signs only: same variances
