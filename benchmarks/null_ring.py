@@ -20,11 +20,17 @@ from airship_runtime.ros import NodeRuntime, run
 from airship_runtime.topology import topology
 
 ZEROS = np.zeros(6)
-#: What each topic carries in the ring: constant arrays of the contract's shapes.
-CONSTANT = {'eta': ZEROS, 'nu': ZEROS, 'std': np.zeros(12), 'lumped_uncertainty': ZEROS,
+#: What each topic carries in the ring: constant arrays of the contract's shapes (`constant`).
+CONSTANT = {'eta': ZEROS, 'nu': ZEROS, 'lumped_uncertainty': ZEROS,
             'u': ZEROS, 'wrench': ZEROS, 'eta_dot': ZEROS, 'eta_ddot': ZEROS,
             'sliding_surface': ZEROS, 'tracking_error': ZEROS, 'eta_d': ZEROS,
             'saturated': np.zeros(6, dtype=bool)}
+
+
+def constant(topic: contract.Topic) -> dict[str, np.ndarray]:
+    """The ring's arrays for `topic`: CONSTANT and a per-axis std of its type's shape (12 for
+    [eta, nu], 6 for the lumped uncertainty)."""
+    return {**CONSTANT, 'std': np.zeros(12 if topic.type_name == 'nav_msgs/msg/Odometry' else 6)}
 
 
 class IdentityStep:
@@ -35,7 +41,7 @@ class IdentityStep:
     period_ns = 2_000_000
 
     def __init__(self, outputs: tuple[contract.Topic, ...], steps: int = 0) -> None:
-        self._outputs = {topic.name: CONSTANT for topic in outputs}
+        self._outputs = {topic.name: constant(topic) for topic in outputs}
         self._steps, self._k, self._started = steps, 0, 0.0
 
     def next_stamp(self, last: int | None) -> int:
