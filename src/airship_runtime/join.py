@@ -91,9 +91,13 @@ class Joiner:
             return {}
         if self.newest_wins:
             return {name: held[max(held)] for name, held in self._held.items() if held}
-        if not all(self.last_stamp in self._held[name] for name in self._previous):
-            return None
-        return {name: self._held[name][self.last_stamp] for name in self._previous}
+        inputs = {}
+        for name in self._previous:
+            held = self._held[name]
+            if self.last_stamp not in held:
+                return None
+            inputs[name] = held[self.last_stamp]
+        return inputs
 
     def _ready(self) -> list[tuple[int, dict[str, Arrays]]]:
         steps: list[tuple[int, dict[str, Arrays]]] = []
@@ -116,9 +120,10 @@ class Joiner:
                 for older in [s for s in self._pending if s < stamp]:
                     del self._pending[older]
                     self.overtaken += 1
-            for held in self._held.values():
-                if not self.newest_wins:
-                    for old in [s for s in held if self.last_stamp is not None and s <= self.last_stamp]:
+            last = self.last_stamp
+            if not self.newest_wins and last is not None:
+                for held in self._held.values():
+                    for old in [s for s in held if s <= last]:
                         del held[old]
             inputs.update(previous)
             self.last_stamp = stamp
