@@ -103,14 +103,14 @@ def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray, params: n
                         out: np.ndarray | None = None, scratch: np.ndarray | None = None
                         ) -> np.ndarray:
     """Explicit Euler step of the observer's process model over dt seconds (d held). Into `out`
-    if given (not `x`); `scratch`: a (9, 6) array it may use (the sigma points share one)."""
+    if given (not `x`); `scratch`: a (8, 6) array it may use (the sigma points share one)."""
     if out is None:
         out = np.empty(STATE_SIZE)
     if scratch is None:
-        scratch = np.empty((9, 6))
+        scratch = np.empty((8, 6))
     eta = x[:6]
     nu = x[6:12]
-    rot = scratch[6:, :3]
+    rot = scratch[5:, :3]
     model.rotation_body_to_ned(eta[3], eta[4], eta[5], rot)
     eta_dot = model.kinematics(eta, nu, scratch[0], rot)
     nu_dot = model.dynamics(eta, nu, applied, params, x[12:], scratch[1], rot, scratch[2:5])
@@ -143,7 +143,7 @@ def unscented_prediction(x: np.ndarray, covariance: np.ndarray, process_noise: n
     n = x.shape[0]
     lower = np.linalg.cholesky(spread * covariance)
     sigmas = np.empty((2 * n + 1, n))
-    scratch = np.empty((9, 6))
+    scratch = np.empty((8, 6))
     point = np.empty(n)
     observer_transition(x, dt, applied, params, sigmas[0], scratch)
     for k in range(n):

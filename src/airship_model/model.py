@@ -372,6 +372,13 @@ def propulsion(u: np.ndarray, params: np.void, out: np.ndarray | None = None) ->
 
 
 @njit(cache=True)
+def _add(total: np.ndarray, term: np.ndarray) -> None:
+    """total += term, in place, without numba's temporary."""
+    for i in range(total.shape[0]):
+        total[i] += term[i]
+
+
+@njit(cache=True)
 def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
                       out: np.ndarray | None = None, rot: np.ndarray | None = None,
                       scratch: np.ndarray | None = None) -> np.ndarray:
@@ -389,13 +396,6 @@ def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np
     propulsion(u, params, term)
     _add(out, term)
     return out
-
-
-@njit(cache=True)
-def _add(total: np.ndarray, term: np.ndarray) -> None:
-    """total += term, in place, without numba's temporary."""
-    for i in range(total.shape[0]):
-        total[i] += term[i]
 
 
 @njit(cache=True)

@@ -193,7 +193,7 @@ def test_the_transition_into_shared_buffers_is_the_euler_step_bit_for_bit(params
     """The 37 sigma points share one scratch and write into the sigma array: each is still
     x + dt [J nu, nu_dot] of the allocating kinematics and dynamics, whatever the scratch held."""
     rng = np.random.default_rng(5)
-    scratch = rng.normal(0, 1e6, (9, 6))                  # left dirty from call to call
+    scratch = rng.normal(0, 1e6, (8, 6))                  # left dirty from call to call
     out = np.empty(STATE_SIZE)
     for _ in range(100):
         x = np.concatenate([rng.normal(0, [50, 50, 20, 0.3, 0.3, 3]),
