@@ -29,7 +29,6 @@ from results_file import write_results
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
 from airship_model.scenario import load_scenario
-from airship_sil.bag import read_run
 from airship_sil.graph import (
     RT_PRIORITY,
     Graph,
@@ -109,16 +108,19 @@ def lockstep_figures(root: Path, steps: int, rounds: int, domain: int, rt_priori
 def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int,
                      compose: bool = False) -> dict[str, object]:
     """Missed deadlines and command latency of `realtime_s` in real time, recorded, 4 processes
-    (or composed)."""
-    _, bag = graph_run(root / f'realtime-{rt_priority}{"-composed" * compose}',
-                       round(realtime_s / 0.002), compose=compose, record=True, realtime=True,
-                       domain_id=domain, rt_priority=rt_priority)
-    status = read_run(bag, {}).extra['diagnostics'].get('/airship/simulator', {})
-    steps = int(status['step'])
+    (or composed), from the source's last log line; whether the bag was closed."""
+    directory = root / f'realtime-{rt_priority}{"-composed" * compose}'
+    _, bag = graph_run(directory, round(realtime_s / 0.002), compose=compose, record=True,
+                       realtime=True, domain_id=domain, rt_priority=rt_priority)
+    log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
+    done = re.search(r'done: (\d+) steps in ([\d.]+) s; missed deadlines (\d+), command latency '
+                     r'p50 / p99 / max ([\d.]+) / ([\d.]+) / ([\d.]+) ms', log)
+    steps = int(done.group(1))
     return {'duration_s': realtime_s, 'steps': steps,
-            'missed_deadline_fraction': int(status['missed_deadlines']) / steps,
-            'command_latency_ms': {key: float(status[f'latency_{key}_ms']) for key in ('p50', 'p99', 'max')},
-            'wall_time_s': float(status['wall_time_s'])}
+            'missed_deadline_fraction': int(done.group(3)) / steps,
+            'command_latency_ms': dict(zip(('p50', 'p99', 'max'), map(float, done.groups()[3:]))),
+            'wall_time_s': float(done.group(2)),
+            'bag_closed': (bag / 'metadata.yaml').exists()}
 
 
 def main() -> None:

@@ -356,7 +356,8 @@ class NodeRuntime(Node):
         if outputs is None:
             self._report(stamp, force=True)
             self.get_logger().info(f'done: {self.steps} steps in '
-                                   f'{time.monotonic() - self._started_at:.3f} s')
+                                   f'{time.monotonic() - self._started_at:.3f} s'
+                                   f'{self._realtime_summary()}')
             self.finished.set_result(self.steps)
             return
         self._publish(stamp, outputs)
@@ -432,6 +433,16 @@ class NodeRuntime(Node):
                           latency_p99_ms=f'{p99_s * 1e3:.3f}',
                           latency_max_ms=f'{self.latencies.max_s * 1e3:.3f}')
         return values
+
+    def _realtime_summary(self) -> str:
+        """'; missed deadlines N, command latency p50 / p99 / max A / B / C ms' for a source in
+        real time (its log keeps them when the bag cannot: a recorder starved by a loop that
+        cannot keep up), else ''."""
+        if not self.realtime:
+            return ''
+        p50_s, p99_s = self.latencies.percentiles(50, 99)
+        return (f'; missed deadlines {self.missed_deadlines}, command latency p50 / p99 / max '
+                f'{p50_s * 1e3:.3f} / {p99_s * 1e3:.3f} / {self.latencies.max_s * 1e3:.3f} ms')
 
     def _report(self, stamp: int, force: bool = False, level: int = 0, message: str = 'ok',
                 extra: dict[str, object] | None = None) -> None:
