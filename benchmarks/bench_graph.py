@@ -32,6 +32,7 @@ from airship_model.scenario import load_scenario
 from airship_sil.graph import (
     RT_PRIORITY,
     Graph,
+    GraphError,
     graph_environment,
     graph_parameters,
     parameter_file,
@@ -123,6 +124,17 @@ def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: in
             'bag_closed': (bag / 'metadata.yaml').exists()}
 
 
+def realtime_or_failure(root: Path, realtime_s: float, domain: int, rt_priority: int,
+                        compose: bool = False) -> dict[str, object]:
+    """`realtime_figures`, or why the run failed: a machine too slow for the loop at 500 Hz
+    starves what runs below its priority, the runner's progress watch included, which then
+    stops the graph as stalled (seen on 2026-12-23)."""
+    try:
+        return realtime_figures(root, realtime_s, domain, rt_priority, compose)
+    except GraphError as exc:
+        return {'duration_s': realtime_s, 'failed': str(exc)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument('--steps', type=int, default=5000, help='lockstep steps per measurement')
@@ -138,9 +150,9 @@ def main() -> None:
     for label, rt_priority in schedulers.items():          # the runner's default first
         figures['schedulers'][label] = {
             **lockstep_figures(root, args.steps, args.rounds, domain, rt_priority),
-            'realtime': realtime_figures(root, args.realtime_s, domain, rt_priority)}
+            'realtime': realtime_or_failure(root, args.realtime_s, domain, rt_priority)}
         if rt_priority:
-            figures['schedulers'][label]['realtime_composed'] = realtime_figures(
+            figures['schedulers'][label]['realtime_composed'] = realtime_or_failure(
                 root, args.realtime_s, domain, rt_priority, compose=True)
     fifo, other = (figures['schedulers'][label]['lockstep_steps_per_s'] for label in schedulers)
     figures['fifo_over_other'] = {name: fifo[name] / other[name] for name in fifo}
