@@ -307,6 +307,8 @@ class NodeRuntime(Node):
         self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
         self._started_at = time.monotonic()
         if self.realtime:
+            self._ticks_from = time.monotonic()
+            self._tick = 0
             self.create_timer(self.step_function.period_ns / 1e9, self._on_tick)
         self._run(*self.joiner.begin())
 
@@ -334,8 +336,16 @@ class NodeRuntime(Node):
         self.get_logger().warning(f'{topic}: input rejected ({reason})', throttle_duration_sec=1.0)
 
     def _on_tick(self) -> None:
+        """A step of the source in real time. A tick that finds the last step unanswered is a
+        missed deadline, and so is each tick that the timer let pass while the thread was busy
+        (rcl moves a late timer to its next period instead of firing the missed ones): the ticks
+        lie on the timer's grid of periods, so the period the tick belongs to is its nearest."""
         if self.finished.done():
             return
+        period_s = self.step_function.period_ns / 1e9
+        tick = round((time.monotonic() - self._ticks_from) / period_s)
+        self.missed_deadlines += max(0, tick - self._tick - 1)
+        self._tick = max(tick, self._tick + 1)
         if not self.joiner.answered():
             self.missed_deadlines += 1
         self._run(*self.joiner.source_step())
