@@ -95,8 +95,7 @@ def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot
     """(tau, s, e) of the sliding mode law (module docstring); switching 0 sign, 1 sat, 2 tanh."""
     jac = model.kinematics_matrix(eta)
     e = eta - eta_d
-    for i in range(3, 6):
-        e[i] = (e[i] + math.pi) % (2.0 * math.pi) - math.pi
+    model.wrap_euler_angles(e)
     e_dot = model.mat_vec(jac, nu) - eta_dot_d
     s = e_dot + surface_slope * e
     ratio = s / boundary_layer

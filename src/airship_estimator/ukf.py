@@ -125,8 +125,7 @@ def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray, params: n
 def _wrap_angle_columns(values: np.ndarray) -> None:
     """Wrap columns 3:6 of each row to [-pi, pi), in place."""
     for i in range(values.shape[0]):
-        for j in range(3, 6):
-            values[i, j] = (values[i, j] + math.pi) % (2.0 * math.pi) - math.pi
+        model.wrap_euler_angles(values[i])
 
 
 @njit(cache=True)
@@ -147,17 +146,14 @@ def unscented_prediction(x: np.ndarray, covariance: np.ndarray, process_noise: n
     point = np.empty(n)
     observer_transition(x, dt, applied, params, sigmas[0], scratch)
     for k in range(n):
-        for i in range(n):
-            point[i] = x[i] + lower[i, k]
+        model.shifted(x, 1.0, lower[:, k], point)
         observer_transition(point, dt, applied, params, sigmas[k + 1], scratch)
-        for i in range(n):
-            point[i] = x[i] - lower[i, k]
+        model.shifted(x, -1.0, lower[:, k], point)
         observer_transition(point, dt, applied, params, sigmas[n + k + 1], scratch)
     offsets = sigmas - sigmas[0]
     _wrap_angle_columns(offsets)
     mean = sigmas[0] + mean_weights @ offsets
-    for j in range(3, 6):
-        mean[j] = (mean[j] + math.pi) % (2.0 * math.pi) - math.pi
+    model.wrap_euler_angles(mean)
     deviations = sigmas - mean
     _wrap_angle_columns(deviations)
     weighted = deviations.copy()
@@ -177,11 +173,9 @@ def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: n
     system_inv = np.linalg.inv(system)
     gain = np.ascontiguousarray(covariance[:, :m]) @ np.ascontiguousarray(system_inv)
     innovation = z - x[:m]
-    for j in range(3, 6):
-        innovation[j] = (innovation[j] + math.pi) % (2.0 * math.pi) - math.pi
+    model.wrap_euler_angles(innovation)
     posterior = x + gain @ innovation
-    for j in range(3, 6):
-        posterior[j] = (posterior[j] + math.pi) % (2.0 * math.pi) - math.pi
+    model.wrap_euler_angles(posterior)
     updated = covariance - gain @ system @ gain.T
     return (posterior, 0.5 * (updated + updated.T), system, system_inv, gain, innovation)
 

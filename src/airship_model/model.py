@@ -372,6 +372,15 @@ def propulsion(u: np.ndarray, params: np.void, out: np.ndarray | None = None) ->
 
 
 @njit(cache=True)
+def shifted(x: np.ndarray, step: float, direction: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """x + step * direction into `out` (not `x`), without numba's temporaries: an RK4 stage's
+    point, a sigma point (step -1 is exactly x - direction)."""
+    for i in range(x.shape[0]):
+        out[i] = x[i] + step * direction[i]
+    return out
+
+
+@njit(cache=True)
 def _add(total: np.ndarray, term: np.ndarray) -> None:
     """total += term, in place, without numba's temporary."""
     for i in range(total.shape[0]):
@@ -463,15 +472,9 @@ def rk4_step(t: float, x: np.ndarray, u: np.ndarray, h: float, packed_params: np
     point = np.empty(n)
     scratch = np.empty((7, 6))
     k1 = plant_rhs(t, x, u, params, rates[0], scratch)
-    for i in range(n):
-        point[i] = x[i] + 0.5 * h * k1[i]
-    k2 = plant_rhs(t + 0.5 * h, point, u, params, rates[1], scratch)
-    for i in range(n):
-        point[i] = x[i] + 0.5 * h * k2[i]
-    k3 = plant_rhs(t + 0.5 * h, point, u, params, rates[2], scratch)
-    for i in range(n):
-        point[i] = x[i] + h * k3[i]
-    k4 = plant_rhs(t + h, point, u, params, rates[3], scratch)
+    k2 = plant_rhs(t + 0.5 * h, shifted(x, 0.5 * h, k1, point), u, params, rates[1], scratch)
+    k3 = plant_rhs(t + 0.5 * h, shifted(x, 0.5 * h, k2, point), u, params, rates[2], scratch)
+    k4 = plant_rhs(t + h, shifted(x, h, k3, point), u, params, rates[3], scratch)
     out = np.empty(n)
     for i in range(n):
         out[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -437,12 +437,15 @@ class NodeRuntime(Node):
             'stale_inputs': self.joiner.overtaken, 'safe_command': self.safe,
             'scheduling': scheduling(), **self.step_function.status()}
         if self.realtime:
-            p50_s, p99_s = self.latencies.percentiles(50, 99)
-            values.update(missed_deadlines=self.missed_deadlines,
-                          latency_p50_ms=f'{p50_s * 1e3:.3f}',
-                          latency_p99_ms=f'{p99_s * 1e3:.3f}',
-                          latency_max_ms=f'{self.latencies.max_s * 1e3:.3f}')
+            values.update(self._realtime_figures())
         return values
+
+    def _realtime_figures(self) -> dict[str, object]:
+        """A real-time source's missed deadlines and command latency (ms, 3 decimals)."""
+        p50_s, p99_s = self.latencies.percentiles(50, 99)
+        return {'missed_deadlines': self.missed_deadlines,
+                'latency_p50_ms': f'{p50_s * 1e3:.3f}', 'latency_p99_ms': f'{p99_s * 1e3:.3f}',
+                'latency_max_ms': f'{self.latencies.max_s * 1e3:.3f}'}
 
     def _realtime_summary(self) -> str:
         """'; missed deadlines N, command latency p50 / p99 / max A / B / C ms' for a source in
@@ -450,9 +453,10 @@ class NodeRuntime(Node):
         cannot keep up), else ''."""
         if not self.realtime:
             return ''
-        p50_s, p99_s = self.latencies.percentiles(50, 99)
-        return (f'; missed deadlines {self.missed_deadlines}, command latency p50 / p99 / max '
-                f'{p50_s * 1e3:.3f} / {p99_s * 1e3:.3f} / {self.latencies.max_s * 1e3:.3f} ms')
+        figures = self._realtime_figures()
+        return (f'; missed deadlines {figures["missed_deadlines"]}, command latency p50 / p99 / '
+                f'max {figures["latency_p50_ms"]} / {figures["latency_p99_ms"]} / '
+                f'{figures["latency_max_ms"]} ms')
 
     def _report(self, stamp: int, force: bool = False, level: int = 0, message: str = 'ok',
                 extra: dict[str, object] | None = None) -> None:
