@@ -9,6 +9,7 @@ grows without bound; this histogram costs the same after an hour. Pure: no rclpy
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -54,7 +55,8 @@ class LatencyHistogram:
             return tuple(math.nan for _ in percents)
         values = []
         for percent in percents:
-            rank = max(1, math.ceil(percent * count / 100.0))    # 1-based
+            # 1-based; exact: 28 * 25 / 100.0 is 7.000000000000001 in floats, rank 8
+            rank = max(1, math.ceil(Fraction(percent) * count / 100))
             if rank <= binned:
                 index = int(np.searchsorted(cumulative, rank))
                 values.append((index + 0.5) * RESOLUTION_S)

@@ -1,10 +1,11 @@
-"""The real-time source's latency histogram against numpy's nearest-rank percentiles."""
+"""The real-time source's latency histogram against the nearest-rank percentiles of the
+sorted samples."""
 
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -17,17 +18,27 @@ latencies = st.lists(st.one_of(st.floats(0.0, BINNED_RANGE_S * 0.999),
 
 @settings(max_examples=80, deadline=None)
 @given(samples=latencies, percent=st.integers(0, 100))
-def test_percentiles_are_numpy_nearest_rank_ones_to_half_a_bin(samples: list[float],
+def test_percentiles_are_the_nearest_rank_ones_to_half_a_bin(samples: list[float],
                                                                percent: int) -> None:
     histogram = LatencyHistogram()
     for sample in samples:
         histogram.add(sample)
-    expected = float(np.percentile(samples, percent, method='inverted_cdf'))
+    # numpy's inverted_cdf to the rank, which it takes from floats: n * p / 100 exact here
+    # (numpy's 25 * 0.28 = 7.000000000000001 takes the 8th of 25 for 28 %)
+    expected = sorted(samples)[max(1, math.ceil(Fraction(percent) * len(samples) / 100)) - 1]
     (got,) = histogram.percentiles(percent)
     tolerance = RESOLUTION_S / 2 if expected < BINNED_RANGE_S else 0.0
     assert abs(got - expected) <= tolerance * (1 + 1e-9)
     assert histogram.max_s == max(samples)
     assert histogram.count == len(samples)
+
+
+def test_a_percentile_that_falls_on_a_whole_rank_takes_that_rank() -> None:
+    """28 % of 25 latencies is the 7th: 0 here, not the 8th that 28 * 25 / 100.0 rounds to."""
+    histogram = LatencyHistogram()
+    for latency_s in [0.0] * 7 + [0.0625] * 18:
+        histogram.add(latency_s)
+    assert histogram.percentiles(28) == (RESOLUTION_S / 2,)
 
 
 def test_an_empty_histogram_reports_nan() -> None:
