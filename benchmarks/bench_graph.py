@@ -114,12 +114,12 @@ def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: in
     _, bag = graph_run(directory, round(realtime_s / 0.002), compose=compose, record=True,
                        realtime=True, domain_id=domain, rt_priority=rt_priority)
     log = (directory / 'logs' / ('loop.log' if compose else 'simulator.log')).read_text()
-    done = re.search(r'done: (\d+) steps in ([\d.]+) s; missed deadlines (\d+), command latency '
-                     r'p50 / p99 / max ([\d.]+) / ([\d.]+) / ([\d.]+) ms', log)
-    steps = int(done.group(1))
-    return {'duration_s': realtime_s, 'steps': steps,
-            'missed_deadline_fraction': int(done.group(3)) / steps,
-            'command_latency_ms': dict(zip(('p50', 'p99', 'max'), map(float, done.groups()[3:]))),
+    done = re.search(r'done: (\d+) steps in ([\d.]+) s; missed deadlines (\d+) of (\d+), command '
+                     r'latency p50 / p99 / max ([\d.]+) / ([\d.]+) / ([\d.]+) ms', log)
+    missed, deadlines = int(done.group(3)), int(done.group(4))
+    return {'duration_s': realtime_s, 'steps': int(done.group(1)), 'deadlines': deadlines,
+            'missed_deadline_fraction': missed / deadlines,
+            'command_latency_ms': dict(zip(('p50', 'p99', 'max'), map(float, done.groups()[4:]))),
             'wall_time_s': float(done.group(2)),
             'bag_closed': (bag / 'metadata.yaml').exists()}
 

@@ -216,6 +216,7 @@ class NodeRuntime(Node):
         self._published_at: dict[int, float] = {}
         self.latencies = LatencyHistogram()
         self.missed_deadlines = 0
+        self._tick = 0              # real time: the latest period on the timer's grid
         # Inputs of the previous step close the loop's cycle: they are subscribed at once, the
         # others only once every output reaches its readers.
         self._subscribe('previous')
@@ -308,7 +309,6 @@ class NodeRuntime(Node):
         self._started_at = time.monotonic()
         if self.realtime:
             self._ticks_from = time.monotonic()
-            self._tick = 0
             self.create_timer(self.step_function.period_ns / 1e9, self._on_tick)
         self._run(*self.joiner.begin())
 
@@ -441,20 +441,23 @@ class NodeRuntime(Node):
         return values
 
     def _realtime_figures(self) -> dict[str, object]:
-        """A real-time source's missed deadlines and command latency (ms, 3 decimals)."""
+        """A real-time source's deadlines (the periods of the wall clock since its clock started,
+        each a step's: more than its steps when the timer let ticks pass), how many of them it
+        missed, and its command latency (ms, 3 decimals)."""
         p50_s, p99_s = self.latencies.percentiles(50, 99)
-        return {'missed_deadlines': self.missed_deadlines,
+        return {'deadlines': self._tick, 'missed_deadlines': self.missed_deadlines,
                 'latency_p50_ms': f'{p50_s * 1e3:.3f}', 'latency_p99_ms': f'{p99_s * 1e3:.3f}',
                 'latency_max_ms': f'{self.latencies.max_s * 1e3:.3f}'}
 
     def _realtime_summary(self) -> str:
-        """'; missed deadlines N, command latency p50 / p99 / max A / B / C ms' for a source in
+        """'; missed deadlines N of D, command latency p50 / p99 / max A / B / C ms' for a source in
         real time (its log keeps them when the bag cannot: a recorder starved by a loop that
         cannot keep up), else ''."""
         if not self.realtime:
             return ''
         figures = self._realtime_figures()
-        return (f'; missed deadlines {figures["missed_deadlines"]}, command latency p50 / p99 / '
+        return (f'; missed deadlines {figures["missed_deadlines"]} of {figures["deadlines"]}, '
+                f'command latency p50 / p99 / '
                 f'max {figures["latency_p50_ms"]} / {figures["latency_p99_ms"]} / '
                 f'{figures["latency_max_ms"]} ms')
 

@@ -73,7 +73,7 @@ BAG_BYTES_PER_STEP = 4096
 WORKER_BYTES = 400 * 2**20
 #: `analyse` wrote everything, but chunks of a bag failed their CRC (their messages are lost).
 DAMAGED_BAG_EXIT = 3
-REALTIME_KEYS = ('missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
+REALTIME_KEYS = ('deadlines', 'missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
 
 

@@ -142,7 +142,10 @@ def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_clock_above_
     assert result.returncode == 0, result.stderr
     run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
     realtime, steps = run['realtime'], run['steps']
-    assert 0 <= realtime['missed_deadlines'] <= steps
+    # a period of the wall clock is a deadline: the ticks the timer let pass (a slow machine)
+    # are deadlines without a step, each of them missed
+    assert steps <= realtime['deadlines']
+    assert realtime['deadlines'] - steps <= realtime['missed_deadlines'] <= realtime['deadlines']
     assert 0.0 < realtime['latency_p50_ms'] <= realtime['latency_p99_ms'] <= realtime['latency_max_ms']
     with Reader(out / 'usmc' / 'bag') as reader:
         stamps = {topic: [] for topic in ('/clock', '/airship/odom', '/airship/control/actuators')}
