@@ -53,7 +53,7 @@ def test_derivatives_match_finite_differences(all_generators: dict[str, Trajecto
 def test_reference_acceleration_has_no_jumps(all_generators: dict[str, TrajectoryGenerator]) -> None:
     for name, generator in all_generators.items():
         period = generator.path.length_m / generator.path.speed_m_s
-        times = np.arange(0.0, 2 * period, 0.002)
+        times = np.arange(0.0, period + 2.0, 0.002)            # every join, the lap's end too
         acceleration = np.array([generator.reference(t).eta_ddot for t in times])
         largest_step = np.max(np.abs(np.diff(acceleration, axis=0)))
         assert largest_step < 5e-3, name          # continuous: steps of 2 ms change it by < 5 mm/s^2

@@ -3,6 +3,8 @@ square through the aerodynamic change, CG shift and wind where the plain SMC deg
 
 from __future__ import annotations
 
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -11,12 +13,22 @@ import pytest
 from airship_model.scenario import load_scenario
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
+from airship_sil.runlog import RunLog
+
+CONTROLLERS = ('smc', 'usmc')
+
+
+def _fly_paper(kind: str) -> RunLog:
+    return run_scenario(load_scenario('paper'), kind)
 
 
 @pytest.fixture(scope='module')
 def paper() -> dict[str, Any]:
+    """Both controllers over the whole paper scenario in process, one a core (each run is
+    deterministic and alone in its process, so the figures are those of a serial run)."""
+    with ProcessPoolExecutor(len(CONTROLLERS), mp_context=multiprocessing.get_context('spawn')) as pool:
+        runs = dict(zip(CONTROLLERS, pool.map(_fly_paper, CONTROLLERS)))
     scenario = load_scenario('paper')
-    runs = {kind: run_scenario(scenario, kind) for kind in ('smc', 'usmc')}
     return metrics_document(scenario, runs, scenario.load_vehicle())
 
 
