@@ -126,9 +126,8 @@ def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: in
 
 def realtime_or_failure(root: Path, realtime_s: float, domain: int, rt_priority: int,
                         compose: bool = False) -> dict[str, object]:
-    """`realtime_figures`, or why the run failed: a machine too slow for the loop at 500 Hz
-    starves what runs below its priority, the runner's progress watch included, which then
-    stops the graph as stalled (seen on 2026-12-23)."""
+    """`realtime_figures`, or why the run failed: on a machine too slow for the loop at 500 Hz
+    a source at SCHED_FIFO stops itself as overloaded (`airship_runtime.deadlines`)."""
     try:
         return realtime_figures(root, realtime_s, domain, rt_priority, compose)
     except GraphError as exc:

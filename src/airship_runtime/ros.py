@@ -28,10 +28,11 @@ from rclpy.task import Future
 
 from airship_msgs import contract, convert
 from airship_runtime.bus import LocalBus, on_bus
+from airship_runtime.deadlines import Deadlines
 from airship_runtime.join import STALL_REPORT_S, Joiner
 from airship_runtime.latency import LatencyHistogram
 from airship_runtime.scheduling import request_rt_priority, scheduling
-from airship_runtime.step import ConfigError, Step, exit_process, message_kind
+from airship_runtime.step import FAILURE_EXIT_CODE, ConfigError, Step, exit_process, message_kind
 from airship_runtime.topology import RECORDER, SOURCES, Topology, topology
 
 #: Parameters that rclpy declares on every node; they are not the step's.
@@ -215,8 +216,11 @@ class NodeRuntime(Node):
         self.safe = False
         self._published_at: dict[int, float] = {}
         self.latencies = LatencyHistogram()
-        self.missed_deadlines = 0
-        self._tick = 0              # real time: the latest period on the timer's grid
+        #: A real-time source's deadlines.
+        self.deadlines = Deadlines(self.step_function.period_ns / 1e9) if self.realtime else None
+        self._guards_overload = False
+        #: Why the node stopped before its end (one line; its process exits with an error).
+        self.failure: str | None = None
         # Inputs of the previous step close the loop's cycle: they are subscribed at once, the
         # others only once every output reaches its readers.
         self._subscribe('previous')
@@ -308,8 +312,9 @@ class NodeRuntime(Node):
         self.get_logger().info(f'clock starts{" in real time" if self.realtime else ""}')
         self._started_at = time.monotonic()
         if self.realtime:
-            self._ticks_from = time.monotonic()
-            self.create_timer(self.step_function.period_ns / 1e9, self._on_tick)
+            self.deadlines.start(time.monotonic())
+            self._guards_overload = scheduling().startswith('SCHED_FIFO')
+            self.create_timer(self.deadlines.period_s, self._on_tick)
         self._run(*self.joiner.begin())
 
     # --- steps --------------------------------------------------------------------------------
@@ -336,18 +341,21 @@ class NodeRuntime(Node):
         self.get_logger().warning(f'{topic}: input rejected ({reason})', throttle_duration_sec=1.0)
 
     def _on_tick(self) -> None:
-        """A step of the source in real time. A tick that finds the last step unanswered is a
-        missed deadline, and so is each tick that the timer let pass while the thread was busy
-        (rcl moves a late timer to its next period instead of firing the missed ones): the ticks
-        lie on the timer's grid of periods, so the period the tick belongs to is its nearest."""
+        """A step of the source in real time; its deadlines counted (`Deadlines`). At real-time
+        priority, a loop that misses most of a window's deadlines is stopped as overloaded."""
         if self.finished.done():
             return
-        period_s = self.step_function.period_ns / 1e9
-        tick = round((time.monotonic() - self._ticks_from) / period_s)
-        self.missed_deadlines += max(0, tick - self._tick - 1)
-        self._tick = max(tick, self._tick + 1)
-        if not self.joiner.answered():
-            self.missed_deadlines += 1
+        self.deadlines.tick(time.monotonic(), self.joiner.answered())
+        overload = self.deadlines.overload() if self._guards_overload else None
+        if overload is not None:
+            self.failure = (f'real time at {scheduling()}: {overload}: the machine cannot keep this '
+                            'loop in real time, and a loop at real-time priority that cannot keep '
+                            'up starves what runs below it (the recorder, the runner); stopped. '
+                            'Fly it composed (the default), with --rt-priority 0, or in lockstep')
+            self.get_logger().error(self.failure)
+            self._report(self.joiner.last_stamp or 0, force=True, level=2, message=self.failure)
+            self.finished.set_result(self.steps)
+            return
         self._run(*self.joiner.source_step())
 
     def halt(self) -> None:
@@ -441,11 +449,10 @@ class NodeRuntime(Node):
         return values
 
     def _realtime_figures(self) -> dict[str, object]:
-        """A real-time source's deadlines (the periods of the wall clock since its clock started,
-        each a step's: more than its steps when the timer let ticks pass), how many of them it
-        missed, and its command latency (ms, 3 decimals)."""
+        """A real-time source's deadlines (more than its steps when the timer let ticks pass),
+        how many of them it missed, and its command latency (ms, 3 decimals)."""
         p50_s, p99_s = self.latencies.percentiles(50, 99)
-        return {'deadlines': self._tick, 'missed_deadlines': self.missed_deadlines,
+        return {'deadlines': self.deadlines.count, 'missed_deadlines': self.deadlines.missed,
                 'latency_p50_ms': f'{p50_s * 1e3:.3f}', 'latency_p99_ms': f'{p99_s * 1e3:.3f}',
                 'latency_max_ms': f'{self.latencies.max_s * 1e3:.3f}'}
 
@@ -539,7 +546,8 @@ def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None,
             executor.spin_until_future_complete(stop, timeout_sec=1.0)   # timers without one
         if failures:
             raise failures[0]
-        nodes[0].get_logger().info(f'stopping ({stop.result()})')
+        failure = next((node.failure for node in nodes if getattr(node, 'failure', None)), None)
+        nodes[0].get_logger().info(f'stopping ({"failure" if failure else stop.result()})')
         for node in nodes:
             getattr(node, 'halt', lambda: None)()
         for node in nodes:
@@ -549,6 +557,10 @@ def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None,
     except ValueError as exc:                           # ConfigError, pydantic's errors
         print(f'error: {exc}', file=sys.stderr)
         return 2
+    else:
+        if failure is not None:
+            print(f'error: {failure}', file=sys.stderr)
+            return FAILURE_EXIT_CODE
     finally:
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, signal.SIG_IGN)

@@ -61,6 +61,11 @@ def message_kind(step: Step) -> str:
     return getattr(step, 'kind', 'usmc')
 
 
+#: The exit code of a node process that stopped itself on a failure, which its last `error: `
+#: line names (2 is a configuration it refused).
+FAILURE_EXIT_CODE = 3
+
+
 def exit_process(code: int) -> NoReturn:
     """End a node's or the command line's process once everything is written, flushed and shut
     down: the interpreter's own teardown of the DDS and numba libraries takes one or two

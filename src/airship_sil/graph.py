@@ -29,6 +29,7 @@ import yaml
 from airship_msgs import contract
 from airship_runtime.join import STALL_REPORT_S
 from airship_runtime.scheduling import RT_PRIORITY_ENV
+from airship_runtime.step import FAILURE_EXIT_CODE
 
 #: Node name -> module run with `python -m`.
 NODE_MODULES = {
@@ -65,7 +66,9 @@ DISCOVERY_S = 2.0
 #: The SCHED_FIFO priority of the graph's processes (0: the default scheduler). Low among
 #: real-time priorities: the kernel's own threads keep theirs. On 2 cores it makes the lockstep
 #: graph 1.3-1.5x as fast and takes the real-time loop's command latency p99 from 3.6 to 1.1-1.5
-#: ms (README, Speed); the kernel keeps 5 % of each core for the other processes.
+#: ms (README, Speed). The kernel keeps 5 % of each core for the other processes where it
+#: throttles real-time threads (`/proc/sys/kernel/sched_rt_runtime_us`), and none where it does
+#: not: a real-time loop that cannot keep up then stops itself (`airship_runtime.deadlines`).
 RT_PRIORITY = 10
 #: Default of the stall watchdog: the source's sim time has not advanced for this long (s).
 STALL_TIMEOUT_S = 5.0
@@ -244,6 +247,7 @@ class Graph:
         self._wait_start = self._advanced = 0.0
         self._sim_time: str | None = None
         self._armed = False
+        self._source_cpu_s = 0.0
 
     def _start(self, name: str, module: str, options: tuple[str, ...] = ()) -> None:
         log_path = self.directory / 'logs' / f'{name}.log'
@@ -382,6 +386,9 @@ class Graph:
             code = dead.popen.returncode
             if code == 2:                      # it refused its parameters or the domain
                 raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
+            if code == FAILURE_EXIT_CODE:        # it stopped itself, and says why
+                raise GraphError(f'node {dead.name}: {dead.error_line()}; the graph was stopped'
+                                 f'{self._unclosed_bag_clause()}')
             raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
                              f'stopped; {disk_full_note(self.directory)}{self._unclosed_bag_note()}'
                              f'the last line of its log {dead.log_path}: {dead.error_line()}')
@@ -392,6 +399,8 @@ class Graph:
             if source.get('sim_time_s', self._sim_time) != self._sim_time:
                 self._armed = self._sim_time is not None
                 self._sim_time, self._advanced = source['sim_time_s'], time.monotonic()
+            elif self._source_ticked(owner):
+                self._advanced = time.monotonic()
             if self._armed and max(waited_s, time.monotonic() - self._advanced) > self.stall_timeout_s:
                 chain = self.waiting_chain()
                 # The loop has nothing left to save, and a node whose reader is gone would
@@ -404,7 +413,8 @@ class Graph:
                 self.stop(grace_s=1.5)
                 raise GraphError(f'the graph stalled at {self._sim_time} s of sim time: no step '
                                  f'for {self.stall_timeout_s:g} s; waiting for: '
-                                 f'{" <- ".join(reversed(chain))}; the graph was stopped')
+                                 f'{" <- ".join(reversed(chain))}; the graph was stopped'
+                                 f'{self._unclosed_bag_clause()}')
         waited = time.monotonic() - self._wait_start
         if owner is not None and owner.popen.poll() == 0:
             return waited
@@ -420,6 +430,23 @@ class Graph:
             ) -> float:
         """Start, wait (see `wait`), finish; whatever happens, no process is left running."""
         return run_graphs([self], [progress], timeout_s)[0]
+
+    def _source_ticked(self, owner: NodeProcess | None) -> bool:
+        """In real time, whether the source's process has run for 50 ms of CPU since the last
+        look (/proc). Its timer steps it whatever its inputs do, so that is progress: the runner,
+        below the loop's priority, may see the source's diagnostics seconds late when the loop
+        takes the cores, but the kernel counts the source's time all the same."""
+        if owner is None or not self._recorder_parameters.get('realtime'):
+            return False
+        try:
+            fields = Path(f'/proc/{owner.popen.pid}/stat').read_text().rsplit(')', 1)[1].split()
+        except (OSError, IndexError):
+            return False
+        cpu_s = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+        if cpu_s < self._source_cpu_s + 0.05:
+            return False
+        self._source_cpu_s = cpu_s
+        return True
 
     def finish(self) -> None:
         """After the last step: stop the loop, then the recorder (it writes what it has left
@@ -453,6 +480,11 @@ class Graph:
         if (bag / 'metadata.yaml').exists() or not bag.exists():
             return ''
         return f'its bag was not closed (`airship-sil recover {bag}` rescues its messages); '
+
+    def _unclosed_bag_clause(self) -> str:
+        """'; its bag was not closed: ...' at the end of a message, or ''."""
+        note = self._unclosed_bag_note()
+        return f'; {note.removesuffix("; ")}' if note else ''
 
     @property
     def _bag_holder(self) -> str:
