@@ -348,10 +348,11 @@ class NodeRuntime(Node):
         self.deadlines.tick(time.monotonic(), self.joiner.answered())
         overload = self.deadlines.overload() if self._guards_overload else None
         if overload is not None:
+            instead = '' if self.bus is not None else 'composed (the default), '
             self.failure = (f'real time at {scheduling()}: {overload}: the machine cannot keep this '
                             'loop in real time, and a loop at real-time priority that cannot keep '
                             'up starves what runs below it (the recorder, the runner); stopped. '
-                            'Fly it composed (the default), with --rt-priority 0, or in lockstep')
+                            f'Fly it {instead}with --rt-priority 0, or in lockstep')
             self.get_logger().error(self.failure)
             self._report(self.joiner.last_stamp or 0, force=True, level=2, message=self.failure)
             self.finished.set_result(self.steps)
