@@ -144,7 +144,20 @@ def summary_table(metrics: dict) -> Table:
     table.add_row('chattering, 1/s', *(f'{run["chattering"]:.3f}' for run in runs.values()))
     table.add_row('saturated fraction', *(f'{run["saturated_fraction"]:.3f}' for run in runs.values()))
     table.add_row('real-time factor', *(f'{run["real_time_factor"]:.1f}x' for run in runs.values()))
+    realtime = [run.get('realtime') for run in runs.values()]
+    if all(realtime):                                   # paced by the wall clock
+        table.add_row('missed deadlines', *(_missed_deadlines(figures) for figures in realtime))
+        table.add_row('latency p50 / p99, ms', *(
+            f'{figures["latency_p50_ms"]:.2f} / {figures["latency_p99_ms"]:.2f}' for figures in realtime))
     return table
+
+
+def _missed_deadlines(figures: dict[str, float]) -> str:
+    """'M of D (P %)', or 'M' for a bag of before the deadlines were counted (2026-12-24)."""
+    missed = figures['missed_deadlines']
+    if not figures.get('deadlines'):
+        return f'{missed:.0f}'
+    return f'{missed:.0f} of {figures["deadlines"]:.0f} ({100 * missed / figures["deadlines"]:.1f} %)'
 
 
 class GraphFlight:

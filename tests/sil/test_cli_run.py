@@ -146,6 +146,8 @@ def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_clock_above_
     # are deadlines without a step, each of them missed
     assert steps <= realtime['deadlines']
     assert realtime['deadlines'] - steps <= realtime['missed_deadlines'] <= realtime['deadlines']
+    # the summary says them too
+    assert f'{realtime["missed_deadlines"]:.0f} of {realtime["deadlines"]:.0f} (' in result.stdout
     assert 0.0 < realtime['latency_p50_ms'] <= realtime['latency_p99_ms'] <= realtime['latency_max_ms']
     with Reader(out / 'usmc' / 'bag') as reader:
         stamps = {topic: [] for topic in ('/clock', '/airship/odom', '/airship/control/actuators')}
