@@ -153,11 +153,9 @@ def summary_table(metrics: dict) -> Table:
 
 
 def _missed_deadlines(figures: dict[str, float]) -> str:
-    """'M of D (P %)', or 'M' for a bag of before the deadlines were counted (2026-12-24)."""
-    missed = figures['missed_deadlines']
-    if not figures.get('deadlines'):
-        return f'{missed:.0f}'
-    return f'{missed:.0f} of {figures["deadlines"]:.0f} ({100 * missed / figures["deadlines"]:.1f} %)'
+    """'M of D (P %)': the missed deadlines of a real-time run just flown."""
+    missed, deadlines = figures['missed_deadlines'], figures['deadlines']
+    return f'{missed:.0f} of {deadlines:.0f} ({100 * missed / deadlines:.1f} %)'
 
 
 class GraphFlight:

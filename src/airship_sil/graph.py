@@ -387,10 +387,9 @@ class Graph:
             if code == 2:                      # it refused its parameters or the domain
                 raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
             if code == FAILURE_EXIT_CODE:        # it stopped itself, and says why
-                raise GraphError(f'node {dead.name}: {dead.error_line()}; the graph was stopped'
-                                 f'{self._unclosed_bag_clause()}')
-            raise GraphError(f'node {dead.name} exited with code {code}; the graph was '
-                             f'stopped; {disk_full_note(self.directory)}{self._unclosed_bag_note()}'
+                raise GraphError(f'node {dead.name}: {dead.error_line()}; '
+                                 f'{self._stopped_note().removesuffix("; ")}')
+            raise GraphError(f'node {dead.name} exited with code {code}; {self._stopped_note()}'
                              f'the last line of its log {dead.log_path}: {dead.error_line()}')
         if self.listener is not None and self.source is not None:
             self.listener.poll(timeout_s=0.0, callbacks=50)
@@ -413,8 +412,8 @@ class Graph:
                 self.stop(grace_s=1.5)
                 raise GraphError(f'the graph stalled at {self._sim_time} s of sim time: no step '
                                  f'for {self.stall_timeout_s:g} s; waiting for: '
-                                 f'{" <- ".join(reversed(chain))}; the graph was stopped'
-                                 f'{self._unclosed_bag_clause()}')
+                                 f'{" <- ".join(reversed(chain))}; '
+                                 f'{self._stopped_note().removesuffix("; ")}')
         waited = time.monotonic() - self._wait_start
         if owner is not None and owner.popen.poll() == 0:
             return waited
@@ -481,10 +480,10 @@ class Graph:
             return ''
         return f'its bag was not closed (`airship-sil recover {bag}` rescues its messages); '
 
-    def _unclosed_bag_clause(self) -> str:
-        """'; its bag was not closed: ...' at the end of a message, or ''."""
-        note = self._unclosed_bag_note()
-        return f'; {note.removesuffix("; ")}' if note else ''
+    def _stopped_note(self) -> str:
+        """'the graph was stopped; ' and what the stop left to know: a full disk, a bag that the
+        recorder did not close."""
+        return f'the graph was stopped; {disk_full_note(self.directory)}{self._unclosed_bag_note()}'
 
     @property
     def _bag_holder(self) -> str:
