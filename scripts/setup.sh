@@ -32,7 +32,7 @@ site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"
 # interpreters at once, and they may not write .pyc files themselves (PYTHONDONTWRITEBYTECODE).
 # Like pip's own byte-compiling, a module that does not compile (some packages ship files for
 # other Python versions) is left to fail where it is imported, not here.
-compile_python() { .venv/bin/python -m compileall -q -x '/tests?/' "$site" src >/dev/null || true; }
+compile_python() { nice -n 10 .venv/bin/python -m compileall -q -x '/tests?/' "$site" src >/dev/null || true; }
 jobs=()
 trap '[ ${#jobs[@]} -eq 0 ] || kill "${jobs[@]}" 2>/dev/null' EXIT
 # The project (editable, with the test extras) and what pip needs to build the ROS 2 interface
@@ -46,48 +46,43 @@ jobs+=("$byte_compile")
 sources=$(find src -name '*.py' -print0 | sort -z | xargs -0 cat | sha256sum | cut -d' ' -f1)
 if [ "$(cat .venv/.numba-sources 2>/dev/null)" != "$sources" ]; then
     find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+    rm -f .venv/.kernels-compiled
     echo "$sources" > .venv/.numba-sources
 fi
-# Compile the jitted model, observer, controller, feasibility check, the codecs' frame kernels
-# and the bag reader once now (about 45 s of CPU after a change), so that the graph's nodes,
-# which all start at once, load them from the cache instead of compiling them together in their
-# first step. The cores need nothing of airship_msgs: they compile while it builds.
+# Compile the jitted model, observer, controller and feasibility check, the codecs' frame
+# kernels, the bag writer and reader once now (about 90 s of CPU after a change), so that the
+# graph's nodes, which all start at once, load them from the cache instead of compiling them
+# together in their first step (scripts/compile_kernels.py). The cores need nothing of
+# airship_msgs: they compile while it builds, and the codecs and bags beside them after it.
+# The cores' compile is the longest of these, and the others yield it its core (nice). Two
+# alternating pairs of fresh-clone setups on 2026-12-24: 223 / 206 s when the codecs and bags
+# compiled after the cores, 186 / 186 s so (the same CPU time, no core idle).
+compile=(.venv/bin/python scripts/compile_kernels.py)
 cores=
-if ! ls src/airship_sil/__pycache__/chunks*.nbi >/dev/null 2>&1; then
+if [ ! -e .venv/.kernels-compiled ]; then
     echo "compiling the model, codecs and bag reader (numba, once)"
-    .venv/bin/python -c "from airship_controller.smc import SlidingModeController, load_controller_config
-from airship_estimator.ukf import LumpedUncertaintyObserver, load_observer_config
-from airship_model.scenario import load_scenario
-from airship_sim.plant import Plant
-scenario = load_scenario('paper', duration_s=0.01)
-vehicle = scenario.load_vehicle()
-Plant.compile(scenario)
-LumpedUncertaintyObserver.compile(vehicle, load_observer_config())
-SlidingModeController.compile(vehicle, load_controller_config())" > .venv/.compile-cores.log 2>&1 &
+    "${compile[@]}" cores > .venv/.compile-cores.log 2>&1 &
     cores=$!
     jobs+=("$cores")
 fi
 # The ROS 2 interface package (CMake, rosidl) is built from source against the ROS wheels,
 # without build isolation so that ament finds the wheels in this environment. Rebuilt only when
-# its sources change.
+# its sources change (its kernels' caches go with the old files).
 messages=$(find src/airship_msgs -type f \( -name '*.msg' -o -name '*.txt' -o -name '*.xml' -o -name '*.toml' -o -name '*.py' \) -print0 \
            | sort -z | xargs -0 cat | cat - scripts/ros-build-requirements.txt | sha256sum | cut -d' ' -f1)
+rebuilt=
 if [ "$(cat .venv/.airship-msgs-sources 2>/dev/null)" != "$messages" ]; then
-    "${pip[@]}" --no-build-isolation ./src/airship_msgs
+    nice -n 10 "${pip[@]}" --no-build-isolation ./src/airship_msgs
     echo "$messages" > .venv/.airship-msgs-sources
+    rebuilt=1
+fi
+if [ -n "$cores$rebuilt" ]; then
+    nice -n 10 "${compile[@]}" io || { echo "setup: compiling the codecs and bag kernels failed" >&2; exit 1; }
 fi
 if [ -n "$cores" ]; then
     wait "$cores" || { cat .venv/.compile-cores.log >&2; echo "setup: compiling the cores failed" >&2; exit 1; }
-    .venv/bin/python -c "import tempfile, pathlib
-from airship_sil.loop import run_scenario
-from airship_sil.bag import read_run, write_run_bag
-from airship_sil.metrics import run_metrics
-from airship_model.scenario import load_scenario
-scenario = load_scenario('paper', duration_s=0.01)
-log = run_scenario(scenario, 'usmc')
-run_metrics(log, scenario, scenario.load_vehicle())
-with tempfile.TemporaryDirectory(prefix='airship-sil-warm-') as scratch:
-    read_run(write_run_bag(log, pathlib.Path(scratch) / 'bag', {}), {})"
+    "${compile[@]}" loop || { echo "setup: the first short run failed" >&2; exit 1; }
+    touch .venv/.kernels-compiled
 fi
 wait "$byte_compile"
 compile_python          # what the interface package added meanwhile
