@@ -66,4 +66,7 @@ STAGES = {'cores': compile_cores, 'io': compile_io, 'loop': compile_loop}
 if __name__ == '__main__':
     if len(sys.argv) != 2 or sys.argv[1] not in STAGES:
         sys.exit(f'usage: python {sys.argv[0]} {{{"|".join(STAGES)}}}')
-    STAGES[sys.argv[1]]()
+    try:
+        STAGES[sys.argv[1]]()
+    except KeyboardInterrupt:              # the setup says it once
+        sys.exit(130)

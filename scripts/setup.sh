@@ -34,7 +34,8 @@ site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"
 # other Python versions) is left to fail where it is imported, not here.
 compile_python() { nice -n 10 .venv/bin/python -m compileall -q -x '/tests?/' "$site" src >/dev/null || true; }
 jobs=()
-trap '[ ${#jobs[@]} -eq 0 ] || kill "${jobs[@]}" 2>/dev/null' EXIT
+trap '[ ${#jobs[@]} -eq 0 ] || kill "${jobs[@]}" 2>/dev/null || true' EXIT
+trap 'echo "setup: interrupted; run it again to finish (it keeps what is done)" >&2; exit 130' INT TERM
 # The project (editable, with the test extras) and what pip needs to build the ROS 2 interface
 # package, in one resolve.
 "${pip[@]}" -r scripts/ros-build-requirements.txt -e '.[test]'
@@ -86,4 +87,4 @@ if [ -n "$cores" ]; then
 fi
 wait "$byte_compile"
 compile_python          # what the interface package added meanwhile
-trap - EXIT
+trap - EXIT INT TERM
