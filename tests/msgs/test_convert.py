@@ -218,6 +218,26 @@ def test_bytes_that_do_not_decode_are_codec_errors(data: bytes, reason: str) -> 
         convert.topic_codec(contract.ODOM).decode(data)
 
 
+@pytest.mark.parametrize('type_name', [name for name in CONTRACT_TYPES
+                                       if name != convert.DIAGNOSTICS_TYPE])
+@given(data=st.data())
+@settings(max_examples=60, deadline=None)
+def test_a_layout_fits_exactly_the_bytes_of_its_shape(type_name: str, data) -> None:
+    """A byte changed where the layout has a constant (the encapsulation, a frame id, a string
+    or sequence length) makes the bytes not fit; one changed anywhere else does not, as bytes
+    or as a memoryview (a bag's)."""
+    layout = convert.codec(type_name).layout
+    message = bytearray(layout.template)
+    constant = np.zeros(len(message), bool)
+    for part, _ in layout._constants:
+        constant[part] = True
+    index = data.draw(st.integers(0, len(message) - 1))
+    message[index] ^= data.draw(st.integers(1, 255))
+    for form in (bytes(message), memoryview(bytes(message))):
+        assert layout.fits(form) is not bool(constant[index])
+        assert not layout.fits(form[:-1])
+
+
 def test_a_stamp_before_0_is_a_codec_error() -> None:
     """builtin_interfaces/Time's int32 sec takes it; ROS time and MCAP log times do not."""
     data = convert.topic_codec(contract.CLOCK).encode(0, {})

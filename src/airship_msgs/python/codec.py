@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import operator
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -314,6 +315,7 @@ def stamp_ns(data: bytes | memoryview) -> int:
 
 
 _NO_DOUBLES = np.empty(0)
+_FLOAT64 = np.dtype('<f8')
 
 
 @njit(cache=True)
@@ -345,6 +347,10 @@ class Layout:
         #: As serialised, and as received (the wire pads the length to a multiple of 4).
         self._sizes = (self.size, self.size + (-self.size % 4))
         self._constants = [(slice(a, b), self.template[a:b]) for a, b in ((0, 2), *writer.constants)]
+        # `fits` takes them all at once: one slice gives its bytes, more a tuple of them.
+        self._constant_bytes = operator.itemgetter(*(part for part, _ in self._constants))
+        expected = tuple(value for _, value in self._constants)
+        self._constant_values = expected if len(expected) > 1 else expected[0]
         names, formats, offsets = ['sec', 'nanosec'], ['<i4', '<u4'], [4, 8]
         first = writer.leaves[:2]
         if [leaf.dtype for leaf in first] != ['<i4', '<u4'] or first[0].offset != 4:
@@ -414,15 +420,11 @@ class Layout:
     def fits(self, data: bytes | memoryview) -> bool:
         """Whether `data` has this layout: the size, little-endian CDR, and the strings and
         sequence counts of the prototype (padding may differ)."""
-        return len(data) in self._sizes and all(data[part] == expected
-                                                for part, expected in self._constants)
+        return len(data) in self._sizes and self._constant_bytes(data) == self._constant_values
 
     def fields(self, data: bytes | memoryview) -> dict[str, Any]:
-        """The named fields of one message as read-only arrays (scalars for scalar fields)
-        over `data`; CodecError if the bytes do not have this layout."""
-        if not self.fits(data):
-            raise CodecError(f'{len(data)} bytes do not have the layout of '
-                             f'{self.message_class.__name__} ({self.size} bytes)')
+        """The named fields of one message that `fits` (the caller checks: a decode checks
+        once) as read-only arrays (scalars for scalar fields) over `data`."""
         values: dict[str, Any] = {}
         for dtype, start, length, members in self._blocks:
             block = np.frombuffer(data, dtype, count=length, offset=start)
@@ -436,7 +438,7 @@ class Layout:
         empty for a message without any (the clock)."""
         if not self._double_runs.size:
             return _NO_DOUBLES
-        return np.frombuffer(data, '<f8', count=(self.size - 4) // 8, offset=4)
+        return np.frombuffer(data, _FLOAT64, count=(self.size - 4) // 8, offset=4)
 
     def double_starts(self, names: Iterable[str]) -> np.ndarray:
         """Where each of the named float64 fields starts in `doubles` (int64); CodecError for a
