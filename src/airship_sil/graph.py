@@ -387,9 +387,8 @@ class Graph:
             if code == 2:                      # it refused its parameters or the domain
                 raise GraphError(f'node {dead.name}: {dead.error_line()}', exit_code=2)
             if code == FAILURE_EXIT_CODE:        # it stopped itself, and says why
-                raise GraphError(f'node {dead.name}: {dead.error_line()}; '
-                                 f'{self._stopped_note().removesuffix("; ")}')
-            raise GraphError(f'node {dead.name} exited with code {code}; {self._stopped_note()}'
+                raise GraphError(f'node {dead.name}: {dead.error_line()}; {self._stopped_note()}')
+            raise GraphError(f'node {dead.name} exited with code {code}; {self._stopped_note()}; '
                              f'the last line of its log {dead.log_path}: {dead.error_line()}')
         if self.listener is not None and self.source is not None:
             self.listener.poll(timeout_s=0.0, callbacks=50)
@@ -412,8 +411,7 @@ class Graph:
                 self.stop(grace_s=1.5)
                 raise GraphError(f'the graph stalled at {self._sim_time} s of sim time: no step '
                                  f'for {self.stall_timeout_s:g} s; waiting for: '
-                                 f'{" <- ".join(reversed(chain))}; '
-                                 f'{self._stopped_note().removesuffix("; ")}')
+                                 f'{" <- ".join(reversed(chain))}; {self._stopped_note()}')
         waited = time.monotonic() - self._wait_start
         if owner is not None and owner.popen.poll() == 0:
             return waited
@@ -481,9 +479,10 @@ class Graph:
         return f'its bag was not closed (`airship-sil recover {bag}` rescues its messages); '
 
     def _stopped_note(self) -> str:
-        """'the graph was stopped; ' and what the stop left to know: a full disk, a bag that the
-        recorder did not close."""
-        return f'the graph was stopped; {disk_full_note(self.directory)}{self._unclosed_bag_note()}'
+        """'the graph was stopped' and what the stop left to know: a full disk, a bag that the
+        recorder did not close (each note after a '; ')."""
+        notes = f'{disk_full_note(self.directory)}{self._unclosed_bag_note()}'
+        return f'the graph was stopped; {notes}'.removesuffix('; ')
 
     @property
     def _bag_holder(self) -> str:
