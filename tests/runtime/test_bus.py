@@ -106,7 +106,10 @@ def test_a_drain_within_its_budget_delivers_everything(monkeypatch) -> None:
 
 
 def test_a_deferred_reader_gets_every_message_in_order_after_the_loop_and_never_far_behind(
-        ) -> None:
+        monkeypatch) -> None:
+    # One drain for the whole run: its wall-clock budget (5 ms) is not what this test is about,
+    # and a slow machine ran out of it after 415 of the 500 steps.
+    monkeypatch.setattr(bus_module, 'DRAIN_BUDGET_S', 10.0)
     bus = LocalBus(['loop', RECORDER])
     order: list[str] = []
     recorded: list[bytes] = []
