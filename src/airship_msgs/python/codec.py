@@ -363,9 +363,10 @@ class Layout:
         self.dtype = np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
                                'itemsize': self.size})
         self._spec = {'names': names, 'formats': formats, 'offsets': offsets}
-        self._buffer = bytearray(self.template)
+        #: The message buffer behind `views`.
+        self.buffer = bytearray(self.template)
         #: Writable arrays over the message buffer, one per named field: write, then `pack`.
-        self.views = {name: np.frombuffer(self._buffer, form if isinstance(form, str) else form[0],
+        self.views = {name: np.frombuffer(self.buffer, form if isinstance(form, str) else form[0],
                                           count=1 if isinstance(form, str) else form[1][0],
                                           offset=offset)
                       for name, form, offset in zip(names[2:], formats[2:], offsets[2:])}
@@ -374,6 +375,8 @@ class Layout:
         self._double_runs = np.array([(self._double_index(start), length) for dtype, start,
                                       length, _ in self._blocks if dtype == '<f8'],
                                      dtype=np.int64).reshape(-1, 2)
+        #: The buffer's payload read as float64 (`doubles` of what `views` hold).
+        self.buffer_doubles = self.doubles(self.buffer)
 
     @staticmethod
     def _contiguous_blocks(names: list[str], formats: list[Any], offsets: list[int]
@@ -500,5 +503,5 @@ class Layout:
     def pack(self, stamp_ns: int) -> bytes:
         """CDR bytes of the buffer behind `views`, stamped `stamp_ns` (ns)."""
         sec, nanosec = divmod(stamp_ns, NANOSECONDS)
-        _STAMP.pack_into(self._buffer, 4, sec, nanosec)
-        return bytes(self._buffer)
+        _STAMP.pack_into(self.buffer, 4, sec, nanosec)
+        return bytes(self.buffer)

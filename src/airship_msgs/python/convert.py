@@ -72,6 +72,9 @@ class MessageCodec:
 
     type_name: str
     fields: dict[str, str | tuple[str, str]]
+    #: `read` takes one message's values from its float64 payload (`doubles`) in one jitted
+    #: call, quicker than through its fields: `carried` reads what it writes so too.
+    reads_doubles = False
 
     def prototype(self) -> dict[str, Any]:
         """The constant part of the message (frame ids, names)."""
@@ -80,10 +83,12 @@ class MessageCodec:
     def __init__(self) -> None:
         self.message_class = message_class(self.type_name)
         self.layout = Layout(self.message_class, self.fields, self.prototype())
-        # Both ways once, on the template (a neutral message): numba loads the compiled frame
+        # Every way once, on the template (a neutral message): numba loads the compiled frame
         # conversions at their first call, 0.2-0.6 s that would otherwise fall into a run's
         # first steps (in real time, 250 missed deadlines at the start).
-        self.encode(0, self.decode(self.layout.template))
+        neutral = self.decode(self.layout.template)
+        self.encode(0, neutral)
+        self.carried(neutral)
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         """Write the message fields of one message from core arrays into `fields` (the
@@ -138,6 +143,8 @@ class MessageCodec:
         without making the bytes (the fields hold float64 as the bytes do), so what the message
         changes (the frames, Euler angles through a quaternion) changes here too."""
         self.write(arrays, self.layout.views)
+        if self.reads_doubles:
+            return self.read(self.layout.buffer, self.layout.buffer_doubles)
         return self.from_fields(self.layout.views)
 
     def decode_many(self, messages: list[bytes]) -> Arrays:
@@ -177,6 +184,7 @@ class OdometryCodec(MessageCodec):
     fields = {'position': 'pose.pose.position', 'orientation': 'pose.pose.orientation',
               'pose_covariance': 'pose.covariance', 'linear': 'twist.twist.linear',
               'angular': 'twist.twist.angular', 'twist_covariance': 'twist.covariance'}
+    reads_doubles = True
 
     def prototype(self) -> dict[str, Any]:
         return {'header': {'frame_id': ODOM_FRAME}, 'child_frame_id': BASE_LINK_FRAME,
@@ -297,6 +305,7 @@ class ReferenceCodec(MessageCodec):
     fields = {'translation': 'points.0.transforms.0.translation',
               'rotation': 'points.0.transforms.0.rotation',
               'velocity': 'points.0.velocities.0', 'acceleration': 'points.0.accelerations.0'}
+    reads_doubles = True
 
     def prototype(self) -> dict[str, Any]:
         point = {'transforms': [{'rotation': IDENTITY_ROTATION}], 'velocities': [{}],
