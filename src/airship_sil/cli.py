@@ -23,15 +23,10 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from airship_controller.smc import load_controller_config
-from airship_controller.trajectory import make_trajectory
-from airship_estimator.ukf import ObserverDivergedError, load_observer_config
 from airship_model.config import ConfigError
 from airship_model.scenario import SEED_LIMIT, Scenario, load_scenario
 from airship_msgs import contract
 from airship_runtime.step import exit_process
-from airship_sil.analysis import analyse, write_analysis
-from airship_sil.bag import BagError
 from airship_sil.graph import (
     DOMAIN_ID_RANGE,
     RT_PRIORITY,
@@ -39,8 +34,6 @@ from airship_sil.graph import (
     GraphError,
     on_stop_signal,
 )
-from airship_sil.loop import run_closed_loop
-from airship_sil.metrics import metrics_document, node_scheduling
 from airship_sil.rundir import (
     default_run_directory,
     mark_run,
@@ -49,8 +42,9 @@ from airship_sil.rundir import (
     write_run_record,
 )
 from airship_sil.runlog import RunLog
-from airship_sim.plant import Plant, PlantDivergedError
 
+# The cores, the bag reader and the analysis (4 s of imports) load in the commands that use
+# them: `--help`, a bad flag or a bad file answer in about a second.
 if TYPE_CHECKING:                     # the campaign's modules load Dask: only when it runs
     from airship_sil.campaign.spec import Campaign, Case
     from airship_sil.campaign.store import ResultStore
@@ -101,6 +95,8 @@ def domain(args: argparse.Namespace) -> Iterator[int]:
 
 def demo(args: argparse.Namespace) -> int:
     """Fly the scenario open loop on the level-flight trim command and print a summary."""
+    from airship_sim.plant import Plant
+
     scenario = _scenario_from(args)
     plant = Plant(scenario)
     command = plant.trim.actuators
@@ -165,6 +161,7 @@ class GraphFlight:
     def __init__(self, args: argparse.Namespace, scenario: Scenario, out: Path, kind: str,
                  observer_config: object, controller_config: object, progress: Progress,
                  domain_id: int) -> None:
+        from airship_controller.trajectory import make_trajectory
         from airship_sil.graph import Graph, graph_parameters, parameter_file
 
         self.kind, self.realtime = kind, args.realtime
@@ -199,6 +196,7 @@ class GraphFlight:
     def log(self) -> RunLog:
         """The run's signals, read from its bag (with the real-time figures if real time)."""
         from airship_sil.bag import read_run
+        from airship_sil.metrics import node_scheduling
 
         log = read_run(self.bag, self._observation_points)
         simulator = log.extra['diagnostics'].get(f'{contract.NAMESPACE}/simulator', {})
@@ -254,6 +252,8 @@ def fly_graphs(args: argparse.Namespace, scenario: Scenario, out: Path, observer
 def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> int:
     """Observer, controller and trajectory generator on odometry from outside, until Ctrl-C
     (or `--duration` s of wall time); the bag records what came in and what was commanded."""
+    from airship_controller.smc import load_controller_config
+    from airship_estimator.ukf import load_observer_config
     from airship_sil.graph import Graph, graph_parameters, parameter_file
 
     if args.controller == 'both':
@@ -355,6 +355,10 @@ def run(args: argparse.Namespace) -> int:
         return run_telemetry(args, scenario, out)
     scenario = _scenario_from(args)
     out = run_directory(args, scenario)
+    from airship_controller.smc import load_controller_config   # the cores, once the scenario
+    from airship_estimator.ukf import load_observer_config      # and --out are good
+    from airship_sil.analysis import write_analysis
+
     observer_config = load_observer_config(args.observer_params)
     controller_configs = {kind: load_controller_config(args.controller_params, kind=kind)
                           for kind in CONTROLLERS[args.controller]}
@@ -387,6 +391,8 @@ def run(args: argparse.Namespace) -> int:
 def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
                         logs: dict[str, RunLog]) -> int:
     """Write the metrics of the part flown, say so in one line; exit code 130."""
+    from airship_sil.metrics import metrics_document
+
     for kind, log in interrupted.logs.items():
         if log is not None and len(log['t']):
             logs[kind] = log
@@ -408,6 +414,8 @@ def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config
         controller_configs: dict[str, object], progress: Progress, domain_id: int,
         logs: dict[str, RunLog]) -> None:
     """Fly each controller (in process or through the graph) into `logs`, saving each log."""
+    from airship_sil.loop import run_closed_loop
+
     if not args.in_process:
         fly_graphs(args, scenario, out, observer_config, controller_configs, progress,
                    domain_id, logs)
@@ -426,6 +434,8 @@ def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config
 
 def analyse_bags(args: argparse.Namespace) -> int:
     """Metrics, figures and report of recorded runs."""
+    from airship_sil.analysis import analyse
+
     out = output_directory(Path(args.out) if args.out
                            else Path(args.bags[0]).resolve().parent / 'analysis')
     analysis = analyse([Path(bag) for bag in args.bags], out)
@@ -457,8 +467,10 @@ def recover_bag(args: argparse.Namespace) -> int:
 def replay_bag(args: argparse.Namespace) -> int:
     """Play a bag's /clock and odometry through observer and controller; record a new bag and
     compare its commands with the recorded ones."""
+    from airship_controller.smc import load_controller_config
+    from airship_estimator.ukf import load_observer_config
     from airship_sil.analysis import bag_scenario
-    from airship_sil.bag import bag_mcap_files, bag_metadata
+    from airship_sil.bag import BagError, bag_mcap_files, bag_metadata
     from airship_sil.graph import Graph, graph_parameters, parameter_file
     from airship_sil.replay import compare_commands
 
@@ -788,10 +800,17 @@ def failed(exc: BaseException) -> str:
 
 def failure(exc: Exception) -> tuple[str, int]:
     """One line and an exit code for an error: 2 for bad input, 1 for a run that failed."""
-    if isinstance(exc, (ConfigError, BagError)):
+    if isinstance(exc, ConfigError):
         return str(exc), 2
     if isinstance(exc, GraphError):
         return str(exc), exc.exit_code
+    # The bag reader's and the cores' errors: a command that raised one has loaded its module.
+    from airship_estimator.ukf import ObserverDivergedError
+    from airship_sil.bag import BagError
+    from airship_sim.plant import PlantDivergedError
+
+    if isinstance(exc, BagError):
+        return str(exc), 2
     if isinstance(exc, (PlantDivergedError, ObserverDivergedError)):
         return f'the run failed: {exc}', 1
     if isinstance(exc, OSError):                  # a full disk, a folder one may not write to

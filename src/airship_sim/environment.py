@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import cont2discrete, tf2ss
 
 from airship_model import model
 from airship_model.scenario import (
@@ -76,6 +75,8 @@ class DrydenTurbulence:
 
     @staticmethod
     def _discrete(tf: tuple[list[float], list[float]], step_s: float) -> tuple[np.ndarray, ...]:
+        from scipy.signal import cont2discrete, tf2ss    # 2 s to import; only turbulence needs it
+
         a, b, c, d = tf2ss(*tf)
         ad, bd, cd, dd, _ = cont2discrete((a, b, c, d), step_s, method='zoh')
         return ad, bd[:, 0], cd[0], dd[0]
