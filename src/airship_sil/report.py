@@ -27,6 +27,25 @@ from airship_sil.runlog import RunLog  # noqa: E402
 COLOURS = {'smc': 'tab:red', 'usmc': 'tab:blue'}
 AXES_D = ('X (N)', 'Y (N)', 'Z (N)', 'K (N m)', 'M (N m)', 'N (N m)')
 AXES_DOF = ('x', 'y', 'z', 'phi', 'theta', 'psi')
+#: A time series is drawn through at most this many buckets of samples, each by its lowest and
+#: highest sample in time order: an axis is some 450 pixels wide at the figures' 90 dpi, so the
+#: picture stays the same while matplotlib draws 3,000 points of a line instead of 100,000.
+PLOT_BUCKETS = 1500
+
+
+def _envelope(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of the series `values` at times `t` (s) that draw it: the first and the last,
+    and each bucket's lowest and highest (a NaN, if a bucket has one)."""
+    size = -(-len(t) // PLOT_BUCKETS)
+    if size <= 2:
+        return t, values
+    whole = len(t) // size * size
+    buckets = values[:whole].reshape(-1, size)
+    starts = np.arange(0, whole, size)
+    keep = np.unique(np.concatenate([[0], starts + buckets.argmin(axis=1),
+                                     starts + buckets.argmax(axis=1),
+                                     np.arange(whole, len(t)), [len(t) - 1]]))
+    return t[keep], values[keep]
 
 
 def _windows(scenario: Scenario) -> list[tuple[str, float, float]]:
@@ -79,11 +98,12 @@ def _six(runs: dict[str, RunLog], scenario: Scenario, signal: str, labels: tuple
     for index, axis in enumerate(axes.T.ravel()):
         _shade(axis, scenario)
         for kind, log in runs.items():
-            axis.plot(log['t'][:, 0], log[signal][:, index], color=_colour(kind), lw=0.8,
-                      label=kind.upper())
+            axis.plot(*_envelope(log['t'][:, 0], log[signal][:, index]), color=_colour(kind),
+                      lw=0.8, label=kind.upper())
         if truth is not None:
             log = next(iter(runs.values()))
-            axis.plot(log['t'][:, 0], log[truth][:, index], 'k', lw=0.8, label='truth')
+            axis.plot(*_envelope(log['t'][:, 0], log[truth][:, index]), 'k', lw=0.8,
+                      label='truth')
         if limits is not None:
             for bound in (limits[0][index], limits[1][index]):
                 axis.axhline(bound, color='0.4', ls=':', lw=1)
@@ -107,8 +127,10 @@ def figure_errors(runs: dict[str, RunLog], scenario: Scenario,
             axis.axvspan(start, end, color='tab:red', alpha=0.25, lw=0, zorder=0)
     for kind, log in runs.items():
         errors = tracking_errors(log)
-        top.plot(log['t'][:, 0], errors['horizontal'], color=_colour(kind), lw=0.8, label=kind.upper())
-        bottom.plot(log['t'][:, 0], np.degrees(errors['heading']), color=_colour(kind), lw=0.8)
+        top.plot(*_envelope(log['t'][:, 0], errors['horizontal']), color=_colour(kind), lw=0.8,
+                 label=kind.upper())
+        bottom.plot(*_envelope(log['t'][:, 0], np.degrees(errors['heading'])),
+                    color=_colour(kind), lw=0.8)
     top.set_ylabel('horizontal error (m)')
     bottom.set_ylabel('heading error (deg)')
     bottom.set_xlabel('t (s)')
