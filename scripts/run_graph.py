@@ -7,7 +7,7 @@ a script of their own. Run it with the project's environment: `.venv/bin/python`
 
 import sys
 
-from airship_sil.cli import main
+from airship_sil.command import console
 
 if __name__ == '__main__':
-    sys.exit(main(['run', *sys.argv[1:]]))
+    console(['run', *sys.argv[1:]])

@@ -823,10 +823,5 @@ def failure(exc: Exception) -> tuple[str, int]:
     return f'internal error: {type(exc).__name__}: {first} (run with --debug for the traceback)', 1
 
 
-def console() -> NoReturn:
-    """The `airship-sil` command: `main`, then the process ends at once."""
-    exit_process(main())
-
-
 if __name__ == '__main__':
-    console()
+    exit_process(main())
