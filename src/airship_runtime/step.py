@@ -9,6 +9,7 @@ to build.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from typing import Any, NoReturn, Protocol
 
@@ -66,10 +67,18 @@ def message_kind(step: Step) -> str:
 FAILURE_EXIT_CODE = 3
 
 
+#: The exit code of a process whose output's reader left (`| head`): a shell's for SIGPIPE.
+BROKEN_PIPE_EXIT = 128 + signal.SIGPIPE
+
+
 def exit_process(code: int) -> NoReturn:
     """End a node's or the command line's process once everything is written, flushed and shut
     down: the interpreter's own teardown of the DDS and numba libraries takes one or two
-    seconds and has nothing left to save."""
-    sys.stdout.flush()
-    sys.stderr.flush()
+    seconds and has nothing left to save. Output whose reader has left is dropped, quietly:
+    exit BROKEN_PIPE_EXIT unless `code` says a failure already."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:
+            code = code or BROKEN_PIPE_EXIT
     os._exit(code)

@@ -26,7 +26,7 @@ from rich.table import Table
 from airship_model.config import ConfigError
 from airship_model.scenario import SEED_LIMIT, Scenario, load_scenario
 from airship_msgs import contract
-from airship_runtime.step import exit_process
+from airship_runtime.step import BROKEN_PIPE_EXIT, exit_process
 from airship_sil.graph import (
     DOMAIN_ID_RANGE,
     RT_PRIORITY,
@@ -785,6 +785,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print('airship-sil: interrupted', file=sys.stderr)
         return 130
+    except BrokenPipeError:                 # the reader of our output left (`| head`): quietly,
+        return BROKEN_PIPE_EXIT             # as a Unix tool ends
     except Exception as exc:
         if args.debug:
             traceback.print_exc()

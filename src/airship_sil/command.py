@@ -1,6 +1,7 @@
 """The `airship-sil` command's process (and `scripts/run_graph.py`'s): the command line is
 imported in here, so that a Ctrl-C while it loads (about a second) is one line and exit code
-130 like a Ctrl-C at any later moment, not a traceback."""
+130 like a Ctrl-C at any later moment, not a traceback; output to a reader that has left
+(`| head`) ends it quietly, exit code 141, as it ends a Unix tool."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from airship_runtime.step import exit_process
+from airship_runtime.step import BROKEN_PIPE_EXIT, exit_process
 
 INTERRUPTED_EXIT = 130
 
@@ -23,4 +24,6 @@ def console(argv: Sequence[str] | None = None) -> NoReturn:
     except KeyboardInterrupt:
         print('airship-sil: interrupted', file=sys.stderr)
         code = INTERRUPTED_EXIT
+    except BrokenPipeError:             # the help or a bad flag's line, to a reader that left
+        code = BROKEN_PIPE_EXIT
     exit_process(code)

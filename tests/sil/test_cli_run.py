@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -181,6 +182,27 @@ def test_bad_scenario_is_one_line_without_traceback(tmp_path: Path) -> None:
     result = airship_sil('run', '--scenario', 'nope', '--out', str(tmp_path), timeout_s=120)
     assert result.returncode == 2
     assert 'nope' in result.stderr and 'Traceback' not in result.stderr
+
+
+def test_output_to_a_reader_that_left_ends_the_command_quietly_as_a_unix_tool() -> None:
+    """`airship-sil demo | head` with the reader gone before the first line, output buffered or
+    not, and a bad flag's line to a closed stderr: no traceback, exit code 141 (SIGPIPE's)."""
+    command = [sys.executable, '-c', 'from airship_sil.command import console; console()']
+    for args, stream, unbuffered in ((('demo', '--duration', '2'), 'stdout', ''),
+                                     (('demo', '--duration', '2'), 'stdout', '1'),
+                                     (('run', '--duration', 'abc'), 'stderr', '')):
+        read_end, write_end = os.pipe()
+        os.close(read_end)
+        environment = {key: value for key, value in os.environ.items() if key != 'PYTHONUNBUFFERED'}
+        if unbuffered:
+            environment['PYTHONUNBUFFERED'] = unbuffered
+        other = subprocess.PIPE
+        result = subprocess.run([*command, *args], stdout=write_end if stream == 'stdout' else other,
+                                stderr=write_end if stream == 'stderr' else other, text=True,
+                                env=environment, timeout=120, check=False)
+        os.close(write_end)
+        assert result.returncode == 141, (args, unbuffered, result.stdout, result.stderr)
+        assert not (result.stdout or result.stderr), (args, unbuffered)
 
 
 def read_strict_json(path: Path) -> dict:
