@@ -83,7 +83,9 @@ def test_a_composed_loop_killed_with_its_recorder_names_the_unclosed_bag_and_rec
 def test_a_tool_that_subscribes_mid_run_gets_the_composed_graphs_topics(start_graph) -> None:
     """Composed, a topic goes through the middleware only while a reader outside the process is
     matched (the publishers' matched events keep the count): one that comes late gets it."""
-    graph = start_graph('late_reader', duration_s=30.0, compose=True)
+    # Long enough to outlast the late reader's discovery on a fast machine (composed, 30 s of
+    # sim took 2.7 s there: the graph had finished before the reader matched).
+    graph = start_graph('late_reader', duration_s=600.0, compose=True)
     watcher = GraphListener(graph.domain_id)            # /diagnostics only, as the runner's
     try:
         deadline = time.monotonic() + 120
