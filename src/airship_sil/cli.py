@@ -193,6 +193,10 @@ class GraphFlight:
 
         return read_run(self.bag, self._observation_points) if self.bag.exists() else None
 
+    def closed_log(self) -> RunLog | None:
+        """The log of the part flown if its bag was closed (after a graph failed), else None."""
+        return self.partial_log() if (self.bag / 'metadata.yaml').exists() else None
+
     def log(self) -> RunLog:
         """The run's signals, read from its bag (with the real-time figures if real time)."""
         from airship_sil.bag import read_run
@@ -244,9 +248,29 @@ def fly_graphs(args: argparse.Namespace, scenario: Scenario, out: Path, observer
                 raise Interrupted({flight.kind: flight.partial_log() for flight in flights},
                                   [name for flight in flights for name in flight.graph.killed]
                                   ) from None
+            except GraphError as error:
+                raise flights_failed(error, flights, logs) from None
             for flight in flights:
                 logs[flight.kind] = flight.log()
                 logs[flight.kind].save(out / f'{flight.kind}.npz')
+
+
+def flights_failed(error: GraphError, flights: list[GraphFlight],
+                   logs: dict[str, RunLog]) -> GraphError:
+    """`error` of the graph of one of `flights` (flown at once), named by its controller, with
+    what became of the others (stopped with it, their bags closed or not); the logs of the
+    parts flown whose bags were closed go into `logs`."""
+    notes = [str(error)]
+    for flight in flights:
+        log = flight.closed_log()
+        if log is not None and len(log['t']):
+            logs[flight.kind] = log
+        if flight.graph is error.graph:
+            notes[0] = f'{flight.kind.upper()}: {error}'
+        elif error.graph is not None and not flight.graph.finished:
+            notes.append(f'{flight.kind.upper()} was stopped with it; '
+                         f'{flight.graph.unclosed_bag_note()}'.removesuffix('; '))
+    return GraphError('; '.join(notes), exit_code=error.exit_code)
 
 
 def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> int:
@@ -281,7 +305,7 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
         except KeyboardInterrupt:
             pass
         except Exception as exc:
-            mark_run(out, failed(exc))
+            mark_failed(out, exc)
             raise
     mark_run(out, 'complete')
     print(f'run directory: {out} (bag: {directory / "bag"})')
@@ -378,8 +402,13 @@ def run(args: argparse.Namespace) -> int:
         except Interrupted as interrupted:
             mark_run(out, 'interrupted')
             return report_interruption(interrupted, scenario, out, logs)
+        except GraphError as exc:              # a graph failed: what was flown is kept
+            error = GraphError(f'{exc}; {write_part_flown(out, scenario, logs)}'
+                               if logs else str(exc), exit_code=exc.exit_code)
+            mark_failed(out, error)
+            raise error from None
         except Exception as exc:
-            mark_run(out, failed(exc))
+            mark_failed(out, exc)
             raise
     analysis = write_analysis(scenario, logs, out)
     mark_run(out, 'complete')
@@ -391,23 +420,32 @@ def run(args: argparse.Namespace) -> int:
 def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
                         logs: dict[str, RunLog]) -> int:
     """Write the metrics of the part flown, say so in one line; exit code 130."""
-    from airship_sil.metrics import metrics_document
-
     for kind, log in interrupted.logs.items():
         if log is not None and len(log['t']):
             logs[kind] = log
-    flown = ', '.join(f'{kind} {float(log["t"][-1, 0]) + scenario.step_s:.2f} s'
-                      for kind, log in logs.items())
     killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
     if logs:
-        metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
         during = ' and '.join(kind.upper() for kind in interrupted.logs)
-        print(f'airship-sil: interrupted during {during}: bags closed, metrics '
-              f'of the part flown ({flown}) in {metrics}; `airship-sil analyse` makes the '
-              f'report{killed}', file=sys.stderr)
+        print(f'airship-sil: interrupted during {during}: bags closed, '
+              f'{write_part_flown(out, scenario, logs)}{killed}', file=sys.stderr)
     else:
         print(f'airship-sil: interrupted before the first step{killed}', file=sys.stderr)
     return 130
+
+
+def write_part_flown(out: Path, scenario: Scenario, logs: dict[str, RunLog]) -> str:
+    """Write the metrics of the runs in `logs`, flown in part or whole: 'metrics of the part
+    flown (smc 12.34 s, ...) in PATH; `airship-sil analyse` makes the report', or why they
+    could not be written."""
+    from airship_sil.metrics import metrics_document
+
+    flown = ', '.join(f'{kind} {float(log["t"][-1, 0]) + scenario.step_s:.2f} s'
+                      for kind, log in logs.items())
+    try:
+        metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
+    except OSError as exc:
+        return f'the metrics of the part flown ({flown}) could not be written: {exc.strerror}'
+    return f'metrics of the part flown ({flown}) in {metrics}; `airship-sil analyse` makes the report'
 
 
 def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config: object,
@@ -561,7 +599,7 @@ def campaign(args: argparse.Namespace) -> int:
                   'flies the rest', file=sys.stderr)
             return 130
         except Exception as exc:
-            mark_run(out, failed(exc))
+            mark_failed(out, exc)
             raise
     engine = {'workers': None if args.scheduler else workers, 'scheduler': args.scheduler,
               'runs_flown': len(flown_s), 'wall_time_s': time.perf_counter() - start,
@@ -795,9 +833,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return code
 
 
-def failed(exc: BaseException) -> str:
-    """run.json's status of a run that `exc` ended."""
-    return f'failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}'
+def mark_failed(out: Path, exc: BaseException) -> None:
+    """run.json's status: failed, and why (`exc`). On a disk too full to take even that it
+    stays `running`: the error line, not this, says why the run failed."""
+    reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    with contextlib.suppress(OSError):
+        mark_run(out, f'failed: {reason}')
 
 
 def failure(exc: Exception) -> tuple[str, int]:

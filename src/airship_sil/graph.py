@@ -110,6 +110,8 @@ class GraphError(Exception):
     def __init__(self, message: str, exit_code: int = 1) -> None:
         super().__init__(message)
         self.exit_code = exit_code
+        #: The graph that failed, of several run at once (`wait_graphs` says which).
+        self.graph: Graph | None = None
 
 
 class DomainLock:
@@ -242,6 +244,8 @@ class Graph:
         self.processes: dict[str, NodeProcess] = {}
         #: Processes that did not stop within their grace and were killed.
         self.killed: list[str] = []
+        #: Whether the loop ran to its last step and the graph was finished (`finish`).
+        self.finished = False
         # The stall watch of `wait`: when it began, the source's last sim time (its text) and
         # when that last moved, and whether it has moved since the start.
         self._wait_start = self._advanced = 0.0
@@ -451,6 +455,7 @@ class Graph:
         named in `killed`."""
         self._stop_loop_then_recorder(loop_grace_s=15.0,   # they wait for the recorder's acks
                                       recorder_grace_s=20.0)
+        self.finished = True
 
     def stop(self, grace_s: float = 1.5) -> None:
         """Stop every process still running (a node died, a stall, a timeout): the loop gets
@@ -469,7 +474,7 @@ class Graph:
         if self._bag_holder in self.processes:
             self.killed += self._signal([self.processes[self._bag_holder]], recorder_grace_s)
 
-    def _unclosed_bag_note(self) -> str:
+    def unclosed_bag_note(self) -> str:
         """'its bag was not closed: ...; ' when the recorder died before closing the bag."""
         if not self.record or 'bag' not in self._recorder_parameters:
             return ''
@@ -481,7 +486,7 @@ class Graph:
     def _stopped_note(self) -> str:
         """'the graph was stopped' and what the stop left to know: a full disk, a bag that the
         recorder did not close (each note after a '; ')."""
-        notes = f'{disk_full_note(self.directory)}{self._unclosed_bag_note()}'
+        notes = f'{disk_full_note(self.directory)}{self.unclosed_bag_note()}'
         return f'the graph was stopped; {notes}'.removesuffix('; ')
 
     @property
@@ -522,8 +527,8 @@ def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
                 timeout_s: float | None, on_done: Callable[[Graph], None] | None = None
                 ) -> list[float]:
     """`Graph.wait` for several graphs at once (each its own domain): their wall times (s).
-    `on_done` is called on each as it finishes; an error in one raises at once (the caller
-    stops the others)."""
+    `on_done` is called on each as it finishes; an error in one raises at once, naming the
+    graph in its `graph` (the caller stops the others)."""
     global _WAITING
     _WAITING = True
     try:
@@ -536,13 +541,17 @@ def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
             for index, (graph, report) in enumerate(zip(graphs, progress)):
                 if index in walls:
                     continue
-                wall_time_s = graph._poll(timeout_s)
-                if wall_time_s is not None:
-                    walls[index] = wall_time_s
-                    if on_done is not None:
-                        on_done(graph)
-                elif report is not None:
-                    report()
+                try:
+                    wall_time_s = graph._poll(timeout_s)
+                    if wall_time_s is not None:
+                        walls[index] = wall_time_s
+                        if on_done is not None:
+                            on_done(graph)
+                    elif report is not None:
+                        report()
+                except GraphError as error:
+                    error.graph = graph
+                    raise
             if len(walls) < len(graphs):
                 time.sleep(0.05)
         return [walls[index] for index in range(len(graphs))]

@@ -259,3 +259,52 @@ def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
     run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
     assert 1000 <= run['steps'] < 30_000 and flown >= run['steps'] * 11
     assert all(count <= 1 for count in run['missing_steps'].values())   # the step cut short
+
+
+def _process_with_argument(argument: str) -> int:
+    """The pid of the one running process whose command line has `argument`."""
+    pids = [int(entry.name) for entry in Path('/proc').iterdir() if entry.name.isdigit()
+            and argument in _command_line(entry)]
+    assert len(pids) == 1, pids
+    return pids[0]
+
+
+def _command_line(proc_entry: Path) -> list[str]:
+    try:
+        return (proc_entry / 'cmdline').read_bytes().decode(errors='replace').split('\0')
+    except OSError:                                      # it ended while we looked
+        return []
+
+
+def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
+        tmp_path: Path) -> None:
+    """Both controllers at once, the SMC's composed loop (with its recorder) killed mid-run:
+    one line naming SMC and its bag to recover, the USMC stopped with it, its bag closed and
+    the metrics of its part flown written."""
+    out = tmp_path / 'one-dies'
+    process = subprocess.Popen([sys.executable, '-m', 'airship_sil.cli', 'run', '--duration', '60',
+                                '--out', str(out), '--quiet'],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        bags = [out / kind / 'bag' / 'bag.mcap' for kind in ('smc', 'usmc')]
+        while not all(bag.exists() and bag.stat().st_size > 300_000 for bag in bags):
+            assert time.monotonic() < deadline and process.poll() is None, 'the run did not get going'
+            time.sleep(0.1)
+        os.kill(_process_with_argument(str(out / 'smc' / 'ros_parameters.yaml')), signal.SIGKILL)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 1, stderr
+    assert 'Traceback' not in stderr and stderr.count('\n') == 1
+    assert stderr.startswith('airship-sil: error: SMC: node loop exited with code -9; '), stderr
+    assert f'`airship-sil recover {out / "smc" / "bag"}` rescues its messages' in stderr
+    assert 'USMC was stopped with it; metrics of the part flown (usmc ' in stderr
+    usmc = read_strict_json(out / 'metrics.json')['controllers']
+    assert set(usmc) == {'usmc'} and 500 <= usmc['usmc']['steps'] < 30_000
+    with Reader(out / 'usmc' / 'bag') as reader:                        # closed: it opens
+        assert reader.message_count >= usmc['usmc']['steps'] * 11
+    status = json.loads((out / 'run.json').read_text())['status']
+    assert status.startswith('failed: SMC: node loop exited with code -9')
