@@ -29,11 +29,12 @@ class TrajectoryStep:
         self.trajectory = make_trajectory(scenario.trajectory)
         self.retimer: ReferenceRetimer | None = None
         if scenario.reference_retiming.enabled:    # only then the node imports the planner
-            from airship_controller.retiming import ReferenceRetimer
+            from airship_controller import retiming
             from airship_model import model
 
-            self.retimer = ReferenceRetimer(self.trajectory.path, scenario.reference_retiming,
-                                            model.plant_params(scenario.load_vehicle()))
+            self.retimer = retiming.ReferenceRetimer(
+                self.trajectory.path, scenario.reference_retiming,
+                model.plant_params(scenario.load_vehicle()))
         self._start: int | None = None
 
     @classmethod

@@ -10,7 +10,6 @@ Stamps are integer nanoseconds. Pure: no rclpy.
 
 from __future__ import annotations
 
-import math
 from functools import cache, cached_property
 from typing import Any
 
