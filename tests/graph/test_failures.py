@@ -27,6 +27,10 @@ from airship_sil.recover import recover
 
 STEP_NS = 2_000_000
 LOOP_TOPICS = len(contract.TOPICS) - 1            # all but /diagnostics: one message per step
+#: The sim time of a graph that the test stops or kills itself: longer than any test waits
+#: (composed, 30 s of sim took 2.7 s on 2026-12-24's faster machine: the graph had finished
+#: before a listener started after it had matched).
+ENDED_BY_THE_TEST_S = 600.0
 
 
 def wait_for_sim_time(graph, listener: GraphListener, t_s: float, timeout_s: float = 120) -> None:
@@ -39,7 +43,7 @@ def wait_for_sim_time(graph, listener: GraphListener, t_s: float, timeout_s: flo
 
 
 def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> None:
-    graph = start_graph('killed_controller', duration_s=30.0)
+    graph = start_graph('killed_controller', duration_s=ENDED_BY_THE_TEST_S)
     listener = GraphListener(graph.domain_id, clock=True)
     try:
         wait_for_sim_time(graph, listener, 1.0)
@@ -62,7 +66,7 @@ def test_a_composed_loop_killed_with_its_recorder_names_the_unclosed_bag_and_rec
         start_graph, tmp_path) -> None:
     """Composed, the recorder shares the loop's process: killed together, the bag has no
     metadata, and the error says how to rescue it."""
-    graph = start_graph('killed_composed', duration_s=30.0, compose=True)
+    graph = start_graph('killed_composed', duration_s=ENDED_BY_THE_TEST_S, compose=True)
     listener = GraphListener(graph.domain_id, clock=True)
     try:
         wait_for_sim_time(graph, listener, 2.0)
@@ -83,9 +87,7 @@ def test_a_composed_loop_killed_with_its_recorder_names_the_unclosed_bag_and_rec
 def test_a_tool_that_subscribes_mid_run_gets_the_composed_graphs_topics(start_graph) -> None:
     """Composed, a topic goes through the middleware only while a reader outside the process is
     matched (the publishers' matched events keep the count): one that comes late gets it."""
-    # Long enough to outlast the late reader's discovery on a fast machine (composed, 30 s of
-    # sim took 2.7 s there: the graph had finished before the reader matched).
-    graph = start_graph('late_reader', duration_s=600.0, compose=True)
+    graph = start_graph('late_reader', duration_s=ENDED_BY_THE_TEST_S, compose=True)
     watcher = GraphListener(graph.domain_id)            # /diagnostics only, as the runner's
     try:
         deadline = time.monotonic() + 120
@@ -107,7 +109,7 @@ def test_messages_of_a_recorder_killed_with_sigkill_are_recovered(start_graph, t
     """The loop is frozen first (SIGSTOP) so that what was published before the kill is known
     exactly and has reached the recorder; the idle flush is off, so what the recorder holds in
     memory (up to one flush period, 0.02 s here) is lost as in a crash mid-stream."""
-    graph = start_graph('killed_recorder', duration_s=30.0,
+    graph = start_graph('killed_recorder', duration_s=ENDED_BY_THE_TEST_S,
                         recorder={'idle_flush_s': 0.0, 'flush_period_s': 0.02})
     listener = GraphListener(graph.domain_id, clock=True)
     simulator = graph.processes['simulator'].popen

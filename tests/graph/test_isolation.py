@@ -88,7 +88,8 @@ def test_a_foreign_publisher_on_an_input_makes_the_barrier_refuse(start_graph, d
 
 
 def test_a_stalled_node_stops_the_graph_and_is_named(start_graph) -> None:
-    graph = start_graph('stalled', duration_s=30.0, stall_timeout_s=STALL_TIMEOUT_S)
+    # Long enough that it is still flying when stopped, on a fast machine too.
+    graph = start_graph('stalled', duration_s=600.0, stall_timeout_s=STALL_TIMEOUT_S)
     wait_for_steps(graph, 1.0)
     observer = graph.processes['observer'].popen
     observer.send_signal(signal.SIGSTOP)

@@ -233,7 +233,7 @@ def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
 
     out, domain_id = tmp_path / 'interrupted', domain_ids()
     process = subprocess.Popen(
-        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'usmc', '--duration', '60',
+        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'usmc', '--duration', '600',
          '--out', str(out), '--quiet', '--domain-id', str(domain_id)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     listener = GraphListener(domain_id)
@@ -257,7 +257,7 @@ def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
     with Reader(out / 'usmc' / 'bag') as reader:                         # closed: it opens
         flown = reader.message_count
     run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
-    assert 1000 <= run['steps'] < 30_000 and flown >= run['steps'] * 11
+    assert 1000 <= run['steps'] < 300_000 and flown >= run['steps'] * 11
     assert all(count <= 1 for count in run['missing_steps'].values())   # the step cut short
 
 
@@ -282,7 +282,7 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     one line naming SMC and its bag to recover, the USMC stopped with it, its bag closed and
     the metrics of its part flown written."""
     out = tmp_path / 'one-dies'
-    process = subprocess.Popen([sys.executable, '-m', 'airship_sil.cli', 'run', '--duration', '60',
+    process = subprocess.Popen([sys.executable, '-m', 'airship_sil.cli', 'run', '--duration', '600',
                                 '--out', str(out), '--quiet'],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -303,7 +303,7 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     assert f'`airship-sil recover {out / "smc" / "bag"}` rescues its messages' in stderr
     assert 'USMC was stopped with it; metrics of the part flown (usmc ' in stderr
     usmc = read_strict_json(out / 'metrics.json')['controllers']
-    assert set(usmc) == {'usmc'} and 500 <= usmc['usmc']['steps'] < 30_000
+    assert set(usmc) == {'usmc'} and 500 <= usmc['usmc']['steps'] < 300_000
     with Reader(out / 'usmc' / 'bag') as reader:                        # closed: it opens
         assert reader.message_count >= usmc['usmc']['steps'] * 11
     status = json.loads((out / 'run.json').read_text())['status']
