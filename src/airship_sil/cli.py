@@ -434,9 +434,9 @@ def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
 
 
 def write_part_flown(out: Path, scenario: Scenario, logs: dict[str, RunLog]) -> str:
-    """Write the metrics of the runs in `logs`, flown in part or whole: 'metrics of the part
-    flown (smc 12.34 s, ...) in PATH; `airship-sil analyse` makes the report', or why they
-    could not be written."""
+    """Write the metrics of the graph runs in `logs`, flown in part or whole: 'metrics of the
+    part flown (smc 12.34 s, ...) in PATH; `airship-sil analyse OUT` makes the report', or
+    why they could not be written."""
     from airship_sil.metrics import metrics_document
 
     flown = ', '.join(f'{kind} {float(log["t"][-1, 0]) + scenario.step_s:.2f} s'
@@ -445,7 +445,8 @@ def write_part_flown(out: Path, scenario: Scenario, logs: dict[str, RunLog]) -> 
         metrics = write_metrics(out, metrics_document(scenario, logs, scenario.load_vehicle()))
     except OSError as exc:
         return f'the metrics of the part flown ({flown}) could not be written: {exc.strerror}'
-    return f'metrics of the part flown ({flown}) in {metrics}; `airship-sil analyse` makes the report'
+    return (f'metrics of the part flown ({flown}) in {metrics}; `airship-sil analyse {out}` '
+            'makes the report (of every bag, an unclosed one recovered)')
 
 
 def fly(args: argparse.Namespace, scenario: Scenario, out: Path, observer_config: object,
@@ -474,9 +475,11 @@ def analyse_bags(args: argparse.Namespace) -> int:
     """Metrics, figures and report of recorded runs."""
     from airship_sil.analysis import analyse
 
-    out = output_directory(Path(args.out) if args.out
-                           else Path(args.bags[0]).resolve().parent / 'analysis')
-    analysis = analyse([Path(bag) for bag in args.bags], out)
+    bags = [bag for path in args.bags for bag in run_bags(Path(path))]
+    first = Path(args.bags[0]).resolve()
+    out = output_directory(Path(args.out) if args.out else
+                           (first if bags[0] != Path(args.bags[0]) else first.parent) / 'analysis')
+    analysis = analyse(bags, out)
     Console().print(summary_table(analysis.document))
     for note in analysis.notes:
         print(f'note: {note}')
@@ -488,6 +491,13 @@ def analyse_bags(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return DAMAGED_BAG_EXIT
     return 0
+
+
+def run_bags(path: Path) -> list[Path]:
+    """The bags of `path`: the bag directory itself, or for a run directory (`airship-sil run`'s:
+    no .mcap file of its own) the bag of each controller flown in it, `<kind>/bag`."""
+    inside = [path / kind / 'bag' for kind in CONTROLLERS['both'] if (path / kind / 'bag').is_dir()]
+    return inside if inside and not any(path.glob('*.mcap')) else [path]
 
 
 def recover_bag(args: argparse.Namespace) -> int:
@@ -774,8 +784,10 @@ def build_parser() -> argparse.ArgumentParser:
     closed_loop.add_argument('--quiet', action='store_true', help='no progress display')
     closed_loop.set_defaults(handler=run)
     analysis = commands.add_parser('analyse', help='metrics, figures and HTML report of bags')
-    analysis.add_argument('bags', nargs='+', help='bag directories (one per controller)')
-    analysis.add_argument('--out', help='output directory (default: next to the first bag)')
+    analysis.add_argument('bags', nargs='+', help='bag directories (one per controller), or a '
+                          'run directory (its bags)')
+    analysis.add_argument('--out', help='output directory (default: next to the first bag, or '
+                          'in the run directory)')
     analysis.set_defaults(handler=analyse_bags)
     replay = commands.add_parser('replay', help='play a bag through observer and controller')
     replay.add_argument('bag', help='bag directory of a run')

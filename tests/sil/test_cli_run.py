@@ -253,12 +253,18 @@ def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
     assert process.returncode == 130, stderr
     assert stopped_s <= 5.0                     # the nodes' grace; 2.9 s measured (README)
     assert 'Traceback' not in stderr and stderr.count('\n') == 1
-    assert 'interrupted during USMC: bags closed' in stderr and 'airship-sil analyse' in stderr
+    assert 'interrupted during USMC: bags closed' in stderr
+    assert f'`airship-sil analyse {out}` makes the report' in stderr
     with Reader(out / 'usmc' / 'bag') as reader:                         # closed: it opens
         flown = reader.message_count
     run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
     assert 1000 <= run['steps'] < 300_000 and flown >= run['steps'] * 11
     assert all(count <= 1 for count in run['missing_steps'].values())   # the step cut short
+    analysed = airship_sil('analyse', str(out), timeout_s=300)         # the run directory's bags
+    assert analysed.returncode == 0, analysed.stderr
+    report = read_strict_json(out / 'analysis' / 'metrics.json')['controllers']
+    assert set(report) == {'usmc'} and report['usmc']['steps'] == run['steps']
+    assert (out / 'analysis' / 'report.html').exists()
 
 
 def _process_with_argument(argument: str) -> int:
@@ -302,9 +308,14 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     assert stderr.startswith('airship-sil: error: SMC: node loop exited with code -9; '), stderr
     assert f'`airship-sil recover {out / "smc" / "bag"}` rescues its messages' in stderr
     assert 'USMC was stopped with it; metrics of the part flown (usmc ' in stderr
+    assert f'`airship-sil analyse {out}` makes the report' in stderr
     usmc = read_strict_json(out / 'metrics.json')['controllers']
     assert set(usmc) == {'usmc'} and 500 <= usmc['usmc']['steps'] < 300_000
     with Reader(out / 'usmc' / 'bag') as reader:                        # closed: it opens
         assert reader.message_count >= usmc['usmc']['steps'] * 11
     status = json.loads((out / 'run.json').read_text())['status']
     assert status.startswith('failed: SMC: node loop exited with code -9')
+    analysed = airship_sil('analyse', str(out), timeout_s=300)   # the SMC's bag recovered
+    assert analysed.returncode == 0, analysed.stderr
+    report = read_strict_json(out / 'analysis' / 'metrics.json')['controllers']
+    assert report['usmc']['steps'] == usmc['usmc']['steps'] and report['smc']['steps'] >= 500
