@@ -1,4 +1,5 @@
-"""Command latencies of a real-time source: percentiles in bounded memory and time.
+"""Command latencies of a real-time source: percentiles in bounded memory and time; the time a
+node's steps take.
 
 A source paced by the wall clock records one latency per step (500 a second, for as long as a
 telemetry session lasts) and reports percentiles on /diagnostics once a second from the thread
@@ -63,3 +64,33 @@ class LatencyHistogram:
             else:
                 values.append(beyond[rank - binned - 1])
         return tuple(values)
+
+
+class ComputeTime:
+    """Wall time (s) of one kind of a node's work (its steps, its preparations for the next)
+    per /diagnostics period, reported as `<name>_mean_us` and `<name>_max_us`."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._reported: dict[str, str] = {}
+        self.count, self.total_s, self.max_s = 0, 0.0, 0.0
+
+    def reset(self) -> None:
+        """End the period (its figures stay those reported until one with work ends)."""
+        if self.count:
+            self._reported = self.figures()
+        self.count, self.total_s, self.max_s = 0, 0.0, 0.0
+
+    def add(self, seconds: float) -> None:
+        """Record one piece of work that took `seconds` (s)."""
+        self.count += 1
+        self.total_s += seconds
+        self.max_s = max(self.max_s, seconds)
+
+    def figures(self) -> dict[str, str]:
+        """Mean and max of the period (µs, 1 decimal); of the last period with work while this
+        one has none (a node waiting at the end of a run); {} before any."""
+        if not self.count:
+            return self._reported
+        return {f'{self.name}_mean_us': f'{self.total_s / self.count * 1e6:.1f}',
+                f'{self.name}_max_us': f'{self.max_s * 1e6:.1f}'}

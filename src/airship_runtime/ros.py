@@ -30,7 +30,7 @@ from airship_msgs import contract, convert
 from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.deadlines import Deadlines
 from airship_runtime.join import STALL_REPORT_S, Joiner
-from airship_runtime.latency import LatencyHistogram
+from airship_runtime.latency import ComputeTime, LatencyHistogram
 from airship_runtime.scheduling import request_rt_priority, scheduling
 from airship_runtime.step import FAILURE_EXIT_CODE, ConfigError, Step, exit_process, message_kind
 from airship_runtime.topology import RECORDER, SOURCES, Topology, topology
@@ -216,6 +216,8 @@ class NodeRuntime(Node):
         self.safe = False
         self._published_at: dict[int, float] = {}
         self.latencies = LatencyHistogram()
+        #: The wall time of the steps, and of the preparations for the next, per report period.
+        self.step_time, self.prepare_time = ComputeTime('step_time'), ComputeTime('prepare_time')
         #: A real-time source's deadlines.
         self.deadlines = Deadlines(self.step_function.period_ns / 1e9) if self.realtime else None
         self._guards_overload = False
@@ -371,7 +373,9 @@ class NodeRuntime(Node):
         if self._ready is not None:
             self._ready.stop()
             self._ready = None
+        started = time.perf_counter()
         outputs = self.step_function.step(stamp, inputs)
+        self.step_time.add(time.perf_counter() - started)
         if outputs is None:
             self._report(stamp, force=True)
             self.get_logger().info(f'done: {self.steps} steps in '
@@ -389,7 +393,9 @@ class NodeRuntime(Node):
         elif self.diagnostics.due(stamp):
             self._report(stamp)
         if self._prepare is not None:           # while the next inputs are on their way
+            started = time.perf_counter()
             self._prepare()
+            self.prepare_time.add(time.perf_counter() - started)
         if self.bus is not None:
             self.bus.drain()
 
@@ -444,7 +450,8 @@ class NodeRuntime(Node):
             'step': self.steps, 'sim_time_s': f'{(self.joiner.last_stamp or 0) / 1e9:.3f}',
             'wall_time_s': f'{time.monotonic() - self._started_at:.3f}',
             'stale_inputs': self.joiner.overtaken, 'safe_command': self.safe,
-            'scheduling': scheduling(), **self.step_function.status()}
+            'scheduling': scheduling(), **self.step_time.figures(),
+            **self.prepare_time.figures(), **self.step_function.status()}
         if self.realtime:
             values.update(self._realtime_figures())
         return values
@@ -484,6 +491,8 @@ class NodeRuntime(Node):
         if recent and level == 0:
             level, message = 1, f'{recent} inputs rejected in the last period'
         self.diagnostics.publish(stamp, values, level, message)
+        self.step_time.reset()
+        self.prepare_time.reset()
 
 
 def flush_publishers(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:

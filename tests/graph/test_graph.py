@@ -109,6 +109,20 @@ def test_graph_flies_as_the_in_process_loop(runs) -> None:
         np.testing.assert_allclose(graph[name], in_process[name], rtol=0, atol=1e-9, err_msg=name)
 
 
+def test_each_node_reports_the_time_its_steps_take(runs) -> None:
+    """On /diagnostics, the wall time of each node's steps (and of the observer's prediction
+    ahead, its only preparation) in its last period with steps: within one 2 ms period."""
+    for name, bag in runs.items():
+        diagnostics = read_run(bag, {}).extra['diagnostics']
+        for node in ('simulator', 'observer', 'controller', 'trajectory_generator'):
+            values = diagnostics[f'{contract.NAMESPACE}/{node}']
+            mean, peak = float(values['step_time_mean_us']), float(values['step_time_max_us'])
+            assert 0.0 < mean <= peak and mean < STEP_NS / 1e3, (name, node, values)
+            assert ('prepare_time_mean_us' in values) == (node == 'observer'), (name, node)
+        observer = diagnostics[f'{contract.NAMESPACE}/observer']
+        assert 0.0 < float(observer['prepare_time_mean_us']) < STEP_NS / 1e3
+
+
 def test_composed_graph_publishes_the_same_bytes(messages) -> None:
     for topic in LOOP_TOPICS:
         assert messages['composed'][topic.name] == messages['multi_process'][topic.name], topic.name

@@ -1,5 +1,5 @@
 """The real-time source's latency histogram against the nearest-rank percentiles of the
-sorted samples."""
+sorted samples; a node's compute time per /diagnostics period."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from fractions import Fraction
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from airship_runtime.latency import BINNED_RANGE_S, RESOLUTION_S, LatencyHistogram
+from airship_runtime.latency import BINNED_RANGE_S, RESOLUTION_S, ComputeTime, LatencyHistogram
 
 #: Latencies (s): mostly binned, some beyond the binned range (kept as they are).
 latencies = st.lists(st.one_of(st.floats(0.0, BINNED_RANGE_S * 0.999),
@@ -53,3 +53,17 @@ def test_a_negative_latency_counts_as_zero_not_as_the_longest() -> None:
     lowest, highest = histogram.percentiles(0, 100)
     assert lowest == RESOLUTION_S / 2
     assert abs(highest - 3e-3) <= RESOLUTION_S
+
+
+@given(st.lists(st.lists(st.floats(0.0, 0.01), max_size=20), min_size=1, max_size=5))
+def test_compute_time_reports_each_period_and_keeps_the_last_with_work(periods: list[list[float]]
+                                                                      ) -> None:
+    times, reported = ComputeTime('step_time'), {}
+    for period in periods:
+        for seconds in period:
+            times.add(seconds)
+        if period:
+            reported = {'step_time_mean_us': f'{sum(period) / len(period) * 1e6:.1f}',
+                        'step_time_max_us': f'{max(period) * 1e6:.1f}'}
+        assert times.figures() == reported          # an idle period repeats the last figures
+        times.reset()
