@@ -46,8 +46,17 @@ def wait_for_steps(graph: Graph, sim_time_s: float, timeout_s: float = 120.0) ->
 def test_a_second_graph_on_the_domain_is_refused_and_the_first_flies_on(start_graph) -> None:
     first = start_graph('first', duration_s=DURATION_S)
     wait_for_steps(first, 0.0)
-    second = Graph(first.directory.parent / 'second', first.parameters_path, first.domain_id)
-    (first.directory.parent / 'second').mkdir()
+    # The first graph's clock held while the second tries: a fast machine flies its 3 s in less
+    # than the second's 2 s of listening, and its nodes would be gone (lockstep: the pause
+    # changes no number).
+    clock = first.processes['simulator'].popen
+    clock.send_signal(signal.SIGSTOP)
+    directory = first.directory.parent / 'second'
+    directory.mkdir()
+    parameters = directory / 'ros_parameters.yaml'           # its own bag: only the domain
+    parameters.write_text(first.parameters_path.read_text().replace(    # may refuse it
+        str(first.directory / 'bag'), str(directory / 'bag')))
+    second = Graph(directory, parameters, first.domain_id)
     refused_from = time.monotonic()
     try:       # the runner finds the first graph's nodes, or else the start barrier its writers
         with pytest.raises(GraphError, match=f'ROS domain {first.domain_id}: ') as error:
@@ -55,6 +64,7 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_flies_on(start_gr
             second.wait(timeout_s=30)
     finally:
         second.stop()
+        clock.send_signal(signal.SIGCONT)
     assert time.monotonic() - refused_from <= 10.0
     assert error.value.exit_code == 2 and '\n' not in str(error.value)
     first.wait(timeout_s=240)
