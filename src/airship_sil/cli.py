@@ -477,8 +477,8 @@ def analyse_bags(args: argparse.Namespace) -> int:
 
     bags = [bag for path in args.bags for bag in run_bags(Path(path))]
     first = Path(args.bags[0]).resolve()
-    out = output_directory(Path(args.out) if args.out else
-                           (first if bags[0] != Path(args.bags[0]) else first.parent) / 'analysis')
+    home = first if run_bags(first) != [first] else first.parent   # a run directory, or beside
+    out = output_directory(Path(args.out) if args.out else home / 'analysis')    # the bag
     analysis = analyse(bags, out)
     Console().print(summary_table(analysis.document))
     for note in analysis.notes:
