@@ -267,6 +267,11 @@ def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
     assert (out / 'analysis' / 'report.html').exists()
 
 
+#: A bound on a step's bytes in a bag: its 11 messages take about 3.2 kB of CDR and 0.3 kB of
+#: record headers before compression.
+MAX_BAG_BYTES_PER_STEP = 8192
+
+
 def _process_with_argument(argument: str) -> int:
     """The pid of the one running process whose command line has `argument`."""
     pids = [int(entry.name) for entry in Path('/proc').iterdir() if entry.name.isdigit()
@@ -297,6 +302,7 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
         while not all(bag.exists() and bag.stat().st_size > 300_000 for bag in bags):
             assert time.monotonic() < deadline and process.poll() is None, 'the run did not get going'
             time.sleep(0.1)
+        written = {kind: bag.stat().st_size for kind, bag in zip(('smc', 'usmc'), bags)}
         os.kill(_process_with_argument(str(out / 'smc' / 'ros_parameters.yaml')), signal.SIGKILL)
         _, stderr = process.communicate(timeout=60)
     finally:
@@ -310,7 +316,9 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     assert 'USMC was stopped with it; metrics of the part flown (usmc ' in stderr
     assert f'`airship-sil analyse {out}` makes the report' in stderr
     usmc = read_strict_json(out / 'metrics.json')['controllers']
-    assert set(usmc) == {'usmc'} and 500 <= usmc['usmc']['steps'] < 300_000
+    # What the bags had written when the SMC's loop was killed holds at least this many steps.
+    flushed = {kind: size // MAX_BAG_BYTES_PER_STEP for kind, size in written.items()}
+    assert set(usmc) == {'usmc'} and flushed['usmc'] <= usmc['usmc']['steps'] < 300_000
     with Reader(out / 'usmc' / 'bag') as reader:                        # closed: it opens
         assert reader.message_count >= usmc['usmc']['steps'] * 11
     status = json.loads((out / 'run.json').read_text())['status']
@@ -318,4 +326,5 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     analysed = airship_sil('analyse', str(out), timeout_s=300)   # the SMC's bag recovered
     assert analysed.returncode == 0, analysed.stderr
     report = read_strict_json(out / 'analysis' / 'metrics.json')['controllers']
-    assert report['usmc']['steps'] == usmc['usmc']['steps'] and report['smc']['steps'] >= 500
+    assert report['usmc']['steps'] == usmc['usmc']['steps']
+    assert report['smc']['steps'] >= flushed['smc']
