@@ -188,14 +188,15 @@ class GraphFlight:
                                   status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
     def partial_log(self) -> RunLog | None:
-        """The log of the part flown (after an interruption), None if no bag was begun."""
+        """The log of the part flown (after an interruption), None if no step was recorded."""
         from airship_sil.bag import read_run
 
-        return read_run(self.bag, self._observation_points) if self.bag.exists() else None
+        log = read_run(self.bag, self._observation_points) if self.bag.exists() else None
+        return log if log is not None and len(log['t']) else None
 
     def closed_log(self) -> RunLog | None:
         """The log of the part flown if its bag was closed (after a graph failed), else None."""
-        return self.partial_log() if (self.bag / 'metadata.yaml').exists() else None
+        return self.partial_log() if self.graph.bag_closed else None
 
     def log(self) -> RunLog:
         """The run's signals, read from its bag (with the real-time figures if real time)."""
@@ -263,7 +264,7 @@ def flights_failed(error: GraphError, flights: list[GraphFlight],
     notes = [str(error)]
     for flight in flights:
         log = flight.closed_log()
-        if log is not None and len(log['t']):
+        if log is not None:
             logs[flight.kind] = log
         if flight.graph is error.graph:
             notes[0] = f'{flight.kind.upper()}: {error}'
@@ -421,7 +422,7 @@ def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
                         logs: dict[str, RunLog]) -> int:
     """Write the metrics of the part flown, say so in one line; exit code 130."""
     for kind, log in interrupted.logs.items():
-        if log is not None and len(log['t']):
+        if log is not None:
             logs[kind] = log
     killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
     if logs:
@@ -475,11 +476,12 @@ def analyse_bags(args: argparse.Namespace) -> int:
     """Metrics, figures and report of recorded runs."""
     from airship_sil.analysis import analyse
 
-    bags = [bag for path in args.bags for bag in run_bags(Path(path))]
-    first = Path(args.bags[0]).resolve()
-    home = first if run_bags(first) != [first] else first.parent   # a run directory, or beside
-    out = output_directory(Path(args.out) if args.out else home / 'analysis')    # the bag
-    analysis = analyse(bags, out)
+    given = [Path(path) for path in args.bags]
+    bags_of = [run_bags(path) for path in given]
+    first = given[0].resolve()                        # a run directory, or beside its bag
+    home = first if bags_of[0] != [given[0]] else first.parent
+    out = output_directory(Path(args.out) if args.out else home / 'analysis')
+    analysis = analyse([bag for bags in bags_of for bag in bags], out)
     Console().print(summary_table(analysis.document))
     for note in analysis.notes:
         print(f'note: {note}')

@@ -474,14 +474,23 @@ class Graph:
         if self._bag_holder in self.processes:
             self.killed += self._signal([self.processes[self._bag_holder]], recorder_grace_s)
 
+    @property
+    def bag(self) -> Path | None:
+        """The bag directory the graph records into (None if it records none)."""
+        if not self.record or 'bag' not in self._recorder_parameters:
+            return None
+        return Path(self._recorder_parameters['bag'])
+
+    @property
+    def bag_closed(self) -> bool:
+        """Whether its bag was closed (its metadata.yaml written)."""
+        return self.bag is not None and (self.bag / 'metadata.yaml').exists()
+
     def unclosed_bag_note(self) -> str:
         """'its bag was not closed: ...; ' when the recorder died before closing the bag."""
-        if not self.record or 'bag' not in self._recorder_parameters:
+        if self.bag is None or self.bag_closed or not self.bag.exists():
             return ''
-        bag = Path(self._recorder_parameters['bag'])
-        if (bag / 'metadata.yaml').exists() or not bag.exists():
-            return ''
-        return f'its bag was not closed (`airship-sil recover {bag}` rescues its messages); '
+        return f'its bag was not closed (`airship-sil recover {self.bag}` rescues its messages); '
 
     def _stopped_note(self) -> str:
         """'the graph was stopped' and what the stop left to know: a full disk, a bag that the
