@@ -228,8 +228,7 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
         predicted = fx_args.get('predicted')
         self.x, self.P, self.sigmas_f = predicted if predicted is not None else self.prediction(
             self._dt if dt is None else dt, fx_args['applied'])
-        self.x_prior = self.x.copy()
-        self.P_prior = self.P.copy()
+        self.x_prior, self.P_prior = self.x, self.P
 
     def prediction(self, dt: float, applied: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What `predict` over dt (s) with `applied` would make of the current x, P and Q
@@ -243,8 +242,7 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
         self.x, self.P, self.S, self.SI, self.K, self.y = linear_update(
             self.x, self.P, np.asarray(z, dtype=float), self.R if R is None else R)
         self.z = np.array(z, copy=True)
-        self.x_post = self.x.copy()
-        self.P_post = self.P.copy()
+        self.x_post, self.P_post = self.x, self.P
         self._log_likelihood = None
         self._likelihood = None
         self._mahalanobis = None
@@ -267,8 +265,9 @@ def stock_ukf(dt: float, config: ObserverConfig, params: np.void) -> UnscentedKa
 class ObserverEstimate:
     """The observer's output at time t (s): eta (NED), nu (body FRD), the lumped uncertainty d
     (N, N m, body FRD), the covariance of [eta, nu] (12x12) and of d (6x6), how many covariance
-    resets happened so far, and the last update's innovation y and S^-1 (the filter's own
-    arrays, not to be written), from which `innovation_nis`."""
+    resets happened so far, and the last update's innovation y and S^-1, from which
+    `innovation_nis`. The arrays are views of the filter's own, which each step replaces and
+    never writes: read them, do not write them."""
 
     t: float
     eta: np.ndarray
@@ -406,9 +405,9 @@ class LumpedUncertaintyObserver:
         self._step_ns = None if self._stamp_ns is None else stamp_ns - self._stamp_ns
         self._stamp_ns = stamp_ns
         self._last_measurement = z
-        return ObserverEstimate(stamp_ns / 1e9, ukf.x[:6].copy(), ukf.x[6:12].copy(), ukf.x[12:].copy(),
-                                ukf.P[:12, :12].copy(), ukf.P[12:, 12:].copy(),
-                                self.covariance_resets, ukf.y, ukf.SI)
+        x, covariance = ukf.x, ukf.P
+        return ObserverEstimate(stamp_ns / 1e9, x[:6], x[6:12], x[12:], covariance[:12, :12],
+                                covariance[12:, 12:], self.covariance_resets, ukf.y, ukf.SI)
 
     def _measurement_noise(self, std: np.ndarray | None) -> np.ndarray:
         """R from the odometry's per-axis std (rebuilt only when its bytes change), else the
