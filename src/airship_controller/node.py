@@ -49,7 +49,7 @@ class ControllerStep:
             Reference(stamp / 1e9, reference['eta'], reference['eta_dot'], reference['eta_ddot']),
             inputs[contract.ESTIMATE_LUMPED_UNCERTAINTY.name]['lumped_uncertainty'])
         self._steps += 1
-        self._saturated_steps += int(output.saturated.any())
+        self._saturated_steps += output.any_saturated
         return {contract.ACTUATORS.name: {'u': output.command},
                 contract.WRENCH.name: {'wrench': output.wrench},
                 contract.CONTROLLER_STATE.name: {

@@ -77,7 +77,7 @@ class ControllerConfig:
 class ControlOutput:
     """One control step: actuator command u (N, rad), requested generalized force tau (body FRD,
     N, N m), sliding surface s and tracking error e (per DOF, SI), the reference used (yaw with
-    the cross-track term) and which actuators sit at a limit."""
+    the cross-track term), which actuators sit at a limit and whether any does."""
 
     command: np.ndarray
     wrench: np.ndarray
@@ -85,6 +85,7 @@ class ControlOutput:
     tracking_error: np.ndarray
     eta_d: np.ndarray
     saturated: np.ndarray
+    any_saturated: bool
 
 
 @njit(cache=True)
@@ -185,6 +186,18 @@ def control_step(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
     return command, tau, surface, error, eta_d
 
 
+@njit(cache=True)
+def saturation(command: np.ndarray, at_u_min: np.ndarray, at_u_max: np.ndarray
+               ) -> tuple[np.ndarray, bool]:
+    """Which actuators of `command` (N, rad) sit at a limit (`at_u_min`, `at_u_max`: the limits
+    moved in by 1e-9 of their unit), and whether any does. Zero thrust is idle, not saturation."""
+    saturated = np.empty(command.shape[0], dtype=np.bool_)
+    for i in range(command.shape[0]):
+        saturated[i] = command[i] <= at_u_min[i] or command[i] >= at_u_max[i]
+    saturated[0] = saturated[0] and command[0] > 0.0
+    return saturated, saturated.any()
+
+
 class SlidingModeController:
     """SMC or USMC (`config.kind`) on the nominal model of `vehicle`."""
 
@@ -271,9 +284,8 @@ class SlidingModeController:
             self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
             self._secondary_axes, self._input_weights, self._v_min, self._v_max, self._packed_params)
         command[1] = self.lagged_tilt(stamp_ns, command[0], command[1])
-        saturated = (command <= self._at_u_min) | (command >= self._at_u_max)
-        saturated[0] &= command[0] > 0.0                 # zero thrust is idle, not saturation
-        return ControlOutput(command, tau, surface, error, eta_d, saturated)
+        return ControlOutput(command, tau, surface, error, eta_d,
+                             *saturation(command, self._at_u_min, self._at_u_max))
 
 
 def load_controller_config(path: str | Path | None = None, **overrides: Any) -> ControllerConfig:
