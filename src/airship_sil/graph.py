@@ -12,6 +12,7 @@ import functools
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -72,6 +73,12 @@ DISCOVERY_S = 2.0
 RT_PRIORITY = 10
 #: Default of the stall watchdog: the source's sim time has not advanced for this long (s).
 STALL_TIMEOUT_S = 5.0
+#: What rcutils writes before a log message: severity, time, logger name.
+LOG_PREFIX = re.compile(r'^\[[A-Z]+\] \[[0-9.]+\] \[[^\]]+\]: ')
+#: The start watchdog: the source has not stepped this long after the wait began (s). Generous:
+#: a fresh checkout's nodes compile numba's kernels before their first step (about 90 s of CPU
+#: on this machine; the setup compiles them ahead), and the start barrier waits for discovery.
+START_TIMEOUT_S = 300.0
 #: When the graph is stopped early (a node died, a stall, a timeout), how long the recorder may
 #: take to write what it has and close the bag once the loop has stopped (s): running below the
 #: loop's priority it can lag by seconds of messages, and killed it leaves a bag only
@@ -189,6 +196,10 @@ class NodeProcess:
         errors = [line for line in lines if line.startswith('error: ')]
         return (errors or lines or ['(no output)'])[-1].removeprefix('error: ')
 
+    def last_message(self) -> str:
+        """`error_line` without the log's severity, time and logger name."""
+        return LOG_PREFIX.sub('', self.error_line())
+
     def last_lines(self, count: int = 12) -> str:
         lines = self.log_path.read_text(errors='replace').splitlines()
         return '\n'.join(f'    {line}' for line in lines[-count:]) or '    (no output)'
@@ -229,8 +240,9 @@ class Graph:
     def __init__(self, directory: Path, parameters_path: Path, domain_id: int, *,
                  compose: bool = False, record: bool = True, telemetry: bool = False,
                  replay: bool = False, stall_timeout_s: float = STALL_TIMEOUT_S,
-                 rt_priority: int = RT_PRIORITY) -> None:
+                 start_timeout_s: float = START_TIMEOUT_S, rt_priority: int = RT_PRIORITY) -> None:
         self.stall_timeout_s = stall_timeout_s
+        self.start_timeout_s = start_timeout_s
         self.listener: GraphListener | None = None
         self.directory = directory
         self.parameters_path = parameters_path
@@ -369,9 +381,10 @@ class Graph:
 
     def wait(self, progress: Callable[[], None] | None = None, timeout_s: float | None = None
              ) -> float:
-        """Until the clock owner exits (its wall time, s); GraphError if a node dies first, or
-        if the source's sim time stands still for `stall_timeout_s` (naming the node waited
-        for). In telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
+        """Until the clock owner exits (its wall time, s); GraphError if a node dies first, if
+        the source has not stepped `start_timeout_s` after the wait began, or if its sim time
+        stands still for `stall_timeout_s` (naming the node waited for). In telemetry, until
+        `timeout_s` has passed (no error then) or KeyboardInterrupt."""
         return wait_graphs([self], [progress], timeout_s)[0]
 
     def _begin_wait(self) -> None:
@@ -403,6 +416,13 @@ class Graph:
                 self._sim_time, self._advanced = source['sim_time_s'], time.monotonic()
             elif self._source_ticked(owner):
                 self._advanced = time.monotonic()
+            if self._sim_time is None and time.monotonic() - self._wait_start > self.start_timeout_s:
+                said = '; '.join(f'{process.name}: {process.last_message()}'
+                                 for process in self.processes.values())
+                self.stop(grace_s=1.5)
+                raise GraphError(f'the graph did not start: no step {self.start_timeout_s:g} s '
+                                 f'after its processes started; the last line of each log: {said}; '
+                                 f'{self._stopped_note()}')
             if self._armed and max(waited_s, time.monotonic() - self._advanced) > self.stall_timeout_s:
                 chain = self.waiting_chain()
                 # The loop has nothing left to save, and a node whose reader is gone would

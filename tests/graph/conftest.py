@@ -10,7 +10,7 @@ import pytest
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
 from airship_model.scenario import load_scenario
-from airship_sil.graph import Graph, graph_parameters, parameter_file
+from airship_sil.graph import START_TIMEOUT_S, Graph, graph_parameters, parameter_file
 
 GUST = Path(__file__).with_name('gust.yaml')
 
@@ -25,7 +25,8 @@ def _starter(root: Path, graphs: list[Graph], next_domain_id: Callable[[], int])
     def start(name: str, *, duration_s: float, kind: str = 'usmc', compose: bool = False,
               seed: int = 0, scenario: str | Path = GUST,
               recorder: dict[str, object] | None = None, domain_id: int | None = None,
-              stall_timeout_s: float = FIRST_STEPS_S) -> Graph:
+              stall_timeout_s: float = FIRST_STEPS_S,
+              start_timeout_s: float = START_TIMEOUT_S) -> Graph:
         directory = root / name
         directory.mkdir(parents=True)
         loaded = load_scenario(scenario, duration_s=duration_s, seed=seed)
@@ -34,7 +35,7 @@ def _starter(root: Path, graphs: list[Graph], next_domain_id: Callable[[], int])
         parameters['recorder'].update(recorder or {})
         graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
                       domain_id if domain_id is not None else next_domain_id(), compose=compose,
-                      stall_timeout_s=stall_timeout_s)
+                      stall_timeout_s=stall_timeout_s, start_timeout_s=start_timeout_s)
         graphs.append(graph)
         graph.start()
         return graph
@@ -44,7 +45,7 @@ def _starter(root: Path, graphs: list[Graph], next_domain_id: Callable[[], int])
 @pytest.fixture
 def start_graph(tmp_path: Path, domain_ids: Callable[[], int]) -> Iterator[StartGraph]:
     """start_graph(name, duration_s=..., kind=..., compose=..., domain_id=...,
-    stall_timeout_s=...) -> a running Graph; every process is stopped at teardown."""
+    stall_timeout_s=..., start_timeout_s=...) -> a running Graph; every process is stopped at teardown."""
     graphs: list[Graph] = []
     yield _starter(tmp_path, graphs, domain_ids)
     for graph in graphs:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import signal
 import time
@@ -60,6 +61,22 @@ def test_a_killed_node_stops_the_graph_and_the_bag_reads_back(start_graph) -> No
     with Reader(graph.directory / 'bag') as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts[contract.ODOM.resolved()] >= 500     # at least the first second
+
+
+def test_a_graph_that_never_starts_is_stopped_saying_what_its_nodes_last_said(start_graph) -> None:
+    """A node frozen at once (SIGSTOP): the others wait at the start barrier for it; after the
+    start timeout the runner stops the graph, in one line with each process's last log line."""
+    graph = start_graph('never_starts', duration_s=ENDED_BY_THE_TEST_S, start_timeout_s=15.0)
+    frozen = graph.processes['trajectory_generator']
+    os.kill(frozen.popen.pid, signal.SIGSTOP)
+    began = time.monotonic()
+    with pytest.raises(GraphError, match='the graph did not start: no step 15 s after') as error:
+        graph.wait(timeout_s=120)
+    assert 15.0 <= time.monotonic() - began <= 15.0 + 12.0   # the loop 1.5 s, the recorder 10 s
+    message = str(error.value)
+    assert '\n' not in message and 'trajectory_generator: ' in message
+    assert 'simulator: waiting for: /clock: 1/2 subscriptions' in message   # the frozen one's
+    assert all(process.popen.poll() is not None for process in graph.processes.values())
 
 
 def test_a_composed_loop_killed_with_its_recorder_names_the_unclosed_bag_and_recover_reads_it(
