@@ -77,7 +77,8 @@ class ControllerConfig:
 class ControlOutput:
     """One control step: actuator command u (N, rad), requested generalized force tau (body FRD,
     N, N m), sliding surface s and tracking error e (per DOF, SI), the reference used (yaw with
-    the cross-track term), which actuators sit at a limit and whether any does."""
+    the cross-track term), which actuators sit at a limit and whether any does (`saturated.any()`,
+    made in the same jitted call: numpy's any() took 0.8 us of the 500 Hz step)."""
 
     command: np.ndarray
     wrench: np.ndarray

@@ -75,9 +75,9 @@ RT_PRIORITY = 10
 STALL_TIMEOUT_S = 5.0
 #: What rcutils writes before a log message: severity, time, logger name.
 LOG_PREFIX = re.compile(r'^\[[A-Z]+\] \[[0-9.]+\] \[[^\]]+\]: ')
-#: The start watchdog: the source has not stepped this long after the wait began (s). Generous:
-#: a fresh checkout's nodes compile numba's kernels before their first step (about 90 s of CPU
-#: on this machine; the setup compiles them ahead), and the start barrier waits for discovery.
+#: The stall watchdog before sim time has moved (the start barrier, the first steps): it stands
+#: still this long (s). Generous: a fresh checkout's nodes compile numba's kernels first (about
+#: 90 s of CPU on this machine; the setup compiles them ahead).
 START_TIMEOUT_S = 300.0
 #: When the graph is stopped early (a node died, a stall, a timeout), how long the recorder may
 #: take to write what it has and close the bag once the loop has stopped (s): running below the
@@ -381,15 +381,15 @@ class Graph:
 
     def wait(self, progress: Callable[[], None] | None = None, timeout_s: float | None = None
              ) -> float:
-        """Until the clock owner exits (its wall time, s); GraphError if a node dies first, if
-        the source has not stepped `start_timeout_s` after the wait began, or if its sim time
-        stands still for `stall_timeout_s` (naming the node waited for). In telemetry, until
-        `timeout_s` has passed (no error then) or KeyboardInterrupt."""
+        """Until the clock owner exits (its wall time, s); GraphError if a node dies first, or
+        if the source's sim time stands still for `start_timeout_s` before it has moved (each
+        process's last log line said) or for `stall_timeout_s` after (naming the node waited
+        for). In telemetry, until `timeout_s` has passed (no error then) or KeyboardInterrupt."""
         return wait_graphs([self], [progress], timeout_s)[0]
 
     def _begin_wait(self) -> None:
         # Armed once sim time has moved: the first steps may wait for numba's first compile
-        # of a fresh checkout (seconds), which is no stall.
+        # of a fresh checkout (seconds), which is no stall; until then `start_timeout_s`.
         self._wait_start = self._advanced = time.monotonic()
         self._sim_time, self._armed = None, False
 
@@ -416,14 +416,15 @@ class Graph:
                 self._sim_time, self._advanced = source['sim_time_s'], time.monotonic()
             elif self._source_ticked(owner):
                 self._advanced = time.monotonic()
-            if self._sim_time is None and time.monotonic() - self._wait_start > self.start_timeout_s:
+            still_s = max(waited_s, time.monotonic() - self._advanced)
+            if not self._armed and still_s > self.start_timeout_s:
                 said = '; '.join(f'{process.name}: {process.last_message()}'
                                  for process in self.processes.values())
                 self.stop(grace_s=1.5)
-                raise GraphError(f'the graph did not start: no step {self.start_timeout_s:g} s '
-                                 f'after its processes started; the last line of each log: {said}; '
-                                 f'{self._stopped_note()}')
-            if self._armed and max(waited_s, time.monotonic() - self._advanced) > self.stall_timeout_s:
+                raise GraphError(f'the graph did not get going: sim time stood still for '
+                                 f'{self.start_timeout_s:g} s before its first steps; the last '
+                                 f'line of each log: {said}; {self._stopped_note()}')
+            if self._armed and still_s > self.stall_timeout_s:
                 chain = self.waiting_chain()
                 # The loop has nothing left to save, and a node whose reader is gone would
                 # wait for acknowledgements that never come: the loop is killed, the
