@@ -188,11 +188,15 @@ class GraphFlight:
                                   status=f'{t:6.1f} s sim, {factor:4.1f}x real time')
 
     def partial_log(self) -> RunLog | None:
-        """The log of the part flown (after an interruption), None if no step was recorded."""
+        """The log of the part flown (after an interruption), None if no step was recorded: no
+        bag begun, its file still empty (the writer's first bytes come with its first chunk),
+        or no step in it."""
         from airship_sil.bag import read_run
 
-        log = read_run(self.bag, self._observation_points) if self.bag.exists() else None
-        return log if log is not None and len(log['t']) else None
+        if not any(path.stat().st_size for path in self.bag.glob('*.mcap')):
+            return None
+        log = read_run(self.bag, self._observation_points)
+        return log if len(log['t']) else None
 
     def closed_log(self) -> RunLog | None:
         """The log of the part flown if its bag was closed (after a graph failed), else None."""

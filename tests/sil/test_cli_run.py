@@ -17,7 +17,12 @@ import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader
 
+from rich.progress import Progress
+
+from airship_controller.smc import load_controller_config
+from airship_estimator.ukf import load_observer_config
 from airship_model.scenario import load_scenario
+from airship_sil.cli import GraphFlight, build_parser
 from airship_sil.graph import RT_PRIORITY
 from airship_sil.loop import run_scenario
 from airship_sil.metrics import metrics_document
@@ -328,3 +333,18 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     report = read_strict_json(out / 'analysis' / 'metrics.json')['controllers']
     assert report['usmc']['steps'] == usmc['usmc']['steps']
     assert report['smc']['steps'] >= flushed['smc']
+
+
+def test_a_run_interrupted_before_its_recorder_wrote_a_byte_has_flown_nothing(tmp_path: Path) -> None:
+    """Ctrl-C while the graph starts: the recorder has opened its MCAP file but written nothing
+    yet. That is no step flown (the command then says 'interrupted before the first step', exit
+    130), not a bag cut short (it said 'no MCAP footer', exit 2)."""
+    out = tmp_path / 'run'
+    args = build_parser().parse_args(['run', '--out', str(out)])
+    with Progress(disable=True) as progress:
+        flight = GraphFlight(args, load_scenario('paper'), out, 'usmc', load_observer_config(),
+                             load_controller_config(kind='usmc'), progress, 0)
+    assert flight.partial_log() is None                       # no bag begun
+    flight.bag.mkdir()
+    (flight.bag / 'bag.mcap').touch()
+    assert flight.partial_log() is None                       # begun, nothing written
