@@ -141,7 +141,8 @@ def test_near_the_surface_sign_switches_the_full_gain_and_sat_does_not(vehicle: 
 def test_an_actuator_at_a_limit_is_saturated_but_idle_thrust_is_not(offsets: list[int]) -> None:
     """Each actuator below, at, inside or above its limits (offsets -2 to 2): flagged when at or
     beyond one, except zero thrust; `any` says whether one is flagged."""
-    u_min, u_max = np.array([0.0, -1.0, -0.5, -0.5, -2.0, -1.0]), np.array([8.0, 1.0, 0.5, 0.5, 2.0, 1.0])
+    u_min = np.array([0.0, -1.0, -0.5, -0.5, -2.0, -1.0])
+    u_max = np.array([8.0, 1.0, 0.5, 0.5, 2.0, 1.0])
     at_u_min, at_u_max = u_min + 1e-9, u_max - 1e-9
     command = np.select([np.array(offsets) == k for k in (-2, -1, 0, 1, 2)],
                         [u_min - 1.0, u_min, (u_min + u_max) / 2, u_max, u_max + 1.0])

@@ -45,7 +45,8 @@ def _starter(root: Path, graphs: list[Graph], next_domain_id: Callable[[], int])
 @pytest.fixture
 def start_graph(tmp_path: Path, domain_ids: Callable[[], int]) -> Iterator[StartGraph]:
     """start_graph(name, duration_s=..., kind=..., compose=..., domain_id=...,
-    stall_timeout_s=..., start_timeout_s=...) -> a running Graph; every process is stopped at teardown."""
+    stall_timeout_s=..., start_timeout_s=...) -> a running Graph; every process is stopped at
+    teardown."""
     graphs: list[Graph] = []
     yield _starter(tmp_path, graphs, domain_ids)
     for graph in graphs:

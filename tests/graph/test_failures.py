@@ -70,7 +70,8 @@ def test_a_graph_that_never_starts_is_stopped_saying_what_its_nodes_last_said(st
     frozen = graph.processes['trajectory_generator']
     os.kill(frozen.popen.pid, signal.SIGSTOP)
     began = time.monotonic()
-    with pytest.raises(GraphError, match='did not get going: sim time stood still for 15 s') as error:
+    expected = 'did not get going: sim time stood still for 15 s'
+    with pytest.raises(GraphError, match=expected) as error:
         graph.wait(timeout_s=120)
     assert 15.0 <= time.monotonic() - began <= 15.0 + 12.0   # the loop 1.5 s, the recorder 10 s
     message = str(error.value)

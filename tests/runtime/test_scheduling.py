@@ -11,10 +11,9 @@ from collections.abc import Callable
 
 import pytest
 
-from airship_sil.graph import graph_environment
-
 from airship_runtime.scheduling import RT_PRIORITY_ENV, request_rt_priority, scheduling
 from airship_runtime.step import ConfigError
+from airship_sil.graph import graph_environment
 
 #: A child process asks for priority 7, then reports its scheduler and that of a thread it
 #: starts afterwards (the middleware's threads are started so).
@@ -59,15 +58,17 @@ def test_the_middlewares_sender_thread_alone_is_kept_off_the_real_time_scheduler
     SCHED_FIFO on the holder's core the holder never runs again (a livelock: 3 of 12 pinned
     graphs hung), so fastdds.xml puts it back on the default scheduler. The threads that
     receive and time the messages keep the node's priority."""
-    child = subprocess.run([sys.executable, '-c', MIDDLEWARE], env=graph_environment(domain_ids(), 7),
-                           capture_output=True, text=True, timeout=60, check=True)
+    child = subprocess.run([sys.executable, '-c', MIDDLEWARE],
+                           env=graph_environment(domain_ids(), 7), capture_output=True, text=True,
+                           timeout=60, check=True)
     refused, *threads = child.stdout.splitlines()
     if refused:
         pytest.skip(f'this machine grants no real-time priority: {refused}')
     policies: dict[str, set[int]] = {}
     for line in threads:
         name, policy = line.rsplit('|', 1)
-        policies.setdefault(name.split('.')[1] if name.startswith('dds.') else name, set()).add(int(policy))
+        kind = name.split('.')[1] if name.startswith('dds.') else name
+        policies.setdefault(kind, set()).add(int(policy))
     assert policies['asyn'] == {os.SCHED_OTHER}
     assert policies['shm'] == policies['udp'] == policies['ev'] == {os.SCHED_FIFO}
 

@@ -15,9 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from rosbags.rosbag2 import Reader
-
 from rich.progress import Progress
+from rosbags.rosbag2 import Reader
 
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
@@ -335,7 +334,8 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
     assert report['smc']['steps'] >= flushed['smc']
 
 
-def test_a_run_interrupted_before_its_recorder_wrote_a_byte_has_flown_nothing(tmp_path: Path) -> None:
+def test_a_run_interrupted_before_its_recorder_wrote_a_byte_has_flown_nothing(
+        tmp_path: Path) -> None:
     """Ctrl-C while the graph starts: the recorder has opened its MCAP file but written nothing
     yet. That is no step flown (the command then says 'interrupted before the first step', exit
     130), not a bag cut short (it said 'no MCAP footer', exit 2)."""
