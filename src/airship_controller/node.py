@@ -16,7 +16,6 @@ from typing import Any, NoReturn
 import numpy as np
 
 from airship_controller.smc import ControllerConfig, SlidingModeController, load_controller_config
-from airship_controller.trajectory import Reference
 from airship_model.vehicle import Vehicle, load_vehicle
 from airship_msgs import contract
 from airship_runtime.step import Arrays
@@ -44,18 +43,18 @@ class ControllerStep:
     def step(self, stamp: int, inputs: dict[str, Arrays]) -> dict[str, Arrays]:
         estimate = inputs[contract.ESTIMATE_ODOM.name]
         reference = inputs[contract.REFERENCE.name]
-        output = self.controller.command(
-            stamp, estimate['eta'], estimate['nu'],
-            Reference(stamp / 1e9, reference['eta'], reference['eta_dot'], reference['eta_ddot']),
+        rows, saturated, any_saturated = self.controller.command_rows(
+            stamp, estimate['eta'], estimate['nu'], reference['eta'], reference['eta_dot'],
+            reference['eta_ddot'],
             inputs[contract.ESTIMATE_LUMPED_UNCERTAINTY.name]['lumped_uncertainty'])
         self._steps += 1
-        self._saturated_steps += output.any_saturated
-        return {contract.ACTUATORS.name: {'u': output.command},
-                contract.WRENCH.name: {'wrench': output.wrench},
+        self._saturated_steps += any_saturated
+        command, wrench, sliding_surface, tracking_error, eta_d = rows
+        return {contract.ACTUATORS.name: {'u': command},
+                contract.WRENCH.name: {'wrench': wrench},
                 contract.CONTROLLER_STATE.name: {
-                    'sliding_surface': output.sliding_surface,
-                    'tracking_error': output.tracking_error, 'eta_d': output.eta_d,
-                    'saturated': output.saturated}}
+                    'sliding_surface': sliding_surface, 'tracking_error': tracking_error,
+                    'eta_d': eta_d, 'saturated': saturated}}
 
     def safe_outputs(self) -> dict[str, Arrays]:
         return {contract.ACTUATORS.name: {'u': SAFE_COMMAND}}

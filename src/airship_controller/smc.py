@@ -199,6 +199,55 @@ def saturation(command: np.ndarray, at_u_min: np.ndarray, at_u_max: np.ndarray
     return saturated, saturated.any()
 
 
+@njit(cache=True)
+def lagged_tilt(previous_rad: float, tilt_rad: float, thrust_N: float, dt_s: float,
+                tilt_lag_s_N2: float) -> float:
+    """The tilt (rad) sent dt_s (s) after `previous_rad`: the allocated `tilt_rad` through a
+    first-order lag of time constant `tilt_lag_s_N2` / T^2 (s), T the thrust (N). The direction
+    of a small thrust matters little to the force, and at the trim thrust (3.7 N) the state
+    estimate's noise would swing it."""
+    lag_s = tilt_lag_s_N2 / max(thrust_N * thrust_N, 1e-12)
+    return previous_rad + (1.0 - math.exp(-dt_s / lag_s)) * (tilt_rad - previous_rad)
+
+
+@njit(cache=True)
+def control_update(eta: np.ndarray, nu: np.ndarray, reference_eta: np.ndarray,
+                   reference_eta_dot: np.ndarray, reference_eta_ddot: np.ndarray,
+                   lumped_uncertainty: np.ndarray, state: np.ndarray, estimate_gain: np.ndarray,
+                   first_step: bool, use_estimate: bool, tilt_dt_s: float, tilt_lag_s_N2: float,
+                   gains: np.ndarray, switching: int, lookahead_m: float, max_crab_rad: float,
+                   weights_and_limits: np.ndarray, secondary_axes: np.ndarray,
+                   packed_params: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """A whole controller step in one call: the USMC's low-pass of the lumped uncertainty,
+    `control_step`, the tilt's lag and which actuators saturate. `state` holds the low-passed
+    estimate (0:6) and the last tilt sent (6), updated in place; on the `first_step` the
+    estimate starts at the input. `estimate_gain`: the low-pass's gain per DOF for this step;
+    `tilt_dt_s` < 0: no lag (the first step, or none configured). `weights_and_limits` rows:
+    the tau weights, the input weights, v_min, v_max, and the actuator limits moved in by
+    1e-9 (`saturation`). Returns (rows u, tau, s, e, eta_d; saturated; any saturated)."""
+    estimate = state[:6]
+    if not use_estimate:
+        filtered = np.zeros(6)
+    else:
+        for i in range(6):
+            if first_step:
+                estimate[i] = lumped_uncertainty[i]
+            else:
+                estimate[i] = estimate[i] + estimate_gain[i] * (lumped_uncertainty[i] - estimate[i])
+        filtered = estimate
+    command, tau, surface, error, eta_d = control_step(
+        eta, nu, reference_eta, reference_eta_dot, reference_eta_ddot, filtered, gains,
+        switching, lookahead_m, max_crab_rad, weights_and_limits[0], secondary_axes,
+        weights_and_limits[1], weights_and_limits[2], weights_and_limits[3], packed_params)
+    if tilt_dt_s >= 0.0:
+        command[1] = lagged_tilt(state[6], command[1], command[0], tilt_dt_s, tilt_lag_s_N2)
+    state[6] = command[1]
+    saturated, any_saturated = saturation(command, weights_and_limits[4], weights_and_limits[5])
+    rows = np.empty((5, 6))
+    rows[0], rows[1], rows[2], rows[3], rows[4] = command, tau, surface, error, eta_d
+    return rows, saturated, any_saturated
+
+
 class SlidingModeController:
     """SMC or USMC (`config.kind`) on the nominal model of `vehicle`."""
 
@@ -208,8 +257,8 @@ class SlidingModeController:
         self._use_estimate = config.kind == 'usmc'
         self._switching = SWITCHING_FUNCTIONS.index(config.switching)
         self._gains = np.array([config.surface_slope, config.switching_gain, config.boundary_layer])
-        self._tau_weights = np.array(config.tau_weights)
         self._secondary_axes = np.array(config.axis_priority) == 2
+        self._tau_weights = np.array(config.tau_weights)
         self._input_weights = np.array(config.input_weights)
         u_min, u_max = vehicle.u_min, vehicle.u_max
         surface = min(-u_min[2], u_max[2], -u_min[3], u_max[3])
@@ -217,16 +266,17 @@ class SlidingModeController:
         thrust = u_max[0]
         self._v_min = np.array([0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]])
         self._v_max = np.array([thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]])
-        #: A command this close to a limit (1e-9 of its unit) sits at it.
-        self._at_u_min, self._at_u_max = u_min + 1e-9, u_max - 1e-9
+        #: The rows `control_update` takes: the weights, the virtual inputs' limits, and the
+        #: actuators' limits moved in by 1e-9 of their unit (a command there sits at one).
+        self._weights_and_limits = np.array([self._tau_weights, self._input_weights, self._v_min,
+                                             self._v_max, u_min + 1e-9, u_max - 1e-9])
         self._max_crab = math.radians(config.max_crab_deg)
         self._filter_s = np.array(config.estimate_filter_s)
         self._lagged = self._filter_s > 0.0                # the DOFs the low-pass acts on
-        self._estimate: np.ndarray | None = None
-        self._estimate_ns: int | None = None
+        #: The low-passed estimate (0:6) and the last tilt sent (6), and the stamp of that step.
+        self._state = np.zeros(7)
+        self._stamp_ns: int | None = None
         self._gain, self._gain_dt = np.ones(6), -1.0
-        self._tilt: float | None = None
-        self._tilt_ns: int | None = None
 
     @property
     def params(self) -> np.void:
@@ -240,19 +290,6 @@ class SlidingModeController:
         zeros = np.zeros(6)
         cls(vehicle, config).command(0, zeros, zeros, Reference(0.0, zeros, zeros, zeros), zeros)
 
-    def filtered_estimate(self, stamp_ns: int, lumped_uncertainty: np.ndarray) -> np.ndarray:
-        """The USMC's low-passed lumped uncertainty at `stamp_ns` (ns), per DOF; zeros for the
-        SMC."""
-        if not self._use_estimate:
-            return np.zeros(6)
-        if self._estimate is None or self._estimate_ns is None:
-            self._estimate = np.array(lumped_uncertainty, dtype=float)
-        else:
-            gain = self._estimate_gain(max(stamp_ns - self._estimate_ns, 0) / 1e9)
-            self._estimate = self._estimate + gain * (lumped_uncertainty - self._estimate)
-        self._estimate_ns = stamp_ns
-        return self._estimate
-
     def _estimate_gain(self, dt: float) -> np.ndarray:
         """The low-pass's gain per DOF for a step of dt s (made again only when dt changes)."""
         if dt != self._gain_dt:
@@ -261,32 +298,36 @@ class SlidingModeController:
             self._gain, self._gain_dt = gain, dt
         return self._gain
 
-    def lagged_tilt(self, stamp_ns: int, thrust_N: float, tilt_rad: float) -> float:
-        """The tilt (rad) sent at `stamp_ns` (ns): the allocated one through a first-order lag of
-        time constant `tilt_lag_s_N2` / T^2. The direction of a small thrust matters little to
-        the force, and at the trim thrust (3.7 N) the state estimate's noise would swing it."""
-        if self._tilt is not None and self._tilt_ns is not None and self.config.tilt_lag_s_N2 > 0.0:
-            dt = max(stamp_ns - self._tilt_ns, 0) / 1e9
-            lag = self.config.tilt_lag_s_N2 / max(thrust_N * thrust_N, 1e-12)
-            tilt_rad = self._tilt + (1.0 - math.exp(-dt / lag)) * (tilt_rad - self._tilt)
-        self._tilt, self._tilt_ns = tilt_rad, stamp_ns
-        return tilt_rad
-
     def command(self, stamp_ns: int, eta: np.ndarray, nu: np.ndarray, reference: Reference,
                 lumped_uncertainty: np.ndarray) -> ControlOutput:
         """Actuator command at `stamp_ns` (integer ns, the odometry stamp: the time steps of the
         low-passes are exact) for the estimated state (eta NED, nu body FRD) and the reference;
         `lumped_uncertainty` (N, N m, body FRD) is used by the USMC only."""
+        rows, saturated, any_saturated = self.command_rows(
+            stamp_ns, eta, nu, reference.eta, reference.eta_dot, reference.eta_ddot,
+            lumped_uncertainty)
+        return ControlOutput(*rows, saturated, any_saturated)
+
+    def command_rows(self, stamp_ns: int, eta: np.ndarray, nu: np.ndarray,
+                     reference_eta: np.ndarray, reference_eta_dot: np.ndarray,
+                     reference_eta_ddot: np.ndarray, lumped_uncertainty: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """`command` as the node's 500 Hz step takes it, in one jitted call: (rows u, tau, s, e,
+        eta_d of one array; saturated; any saturated). The USMC's estimate goes through a
+        first-order low-pass per DOF (`estimate_filter_s`), the tilt through `lagged_tilt`."""
         if not isinstance(stamp_ns, (int, np.integer)):
             raise TypeError(f'stamp_ns is {stamp_ns!r}: the stamp in integer nanoseconds')
-        command, tau, surface, error, eta_d = control_step(
-            eta, nu, reference.eta, reference.eta_dot, reference.eta_ddot,
-            self.filtered_estimate(stamp_ns, lumped_uncertainty), self._gains, self._switching,
-            self.config.cross_track_lookahead_m, self._max_crab, self._tau_weights,
-            self._secondary_axes, self._input_weights, self._v_min, self._v_max, self._packed_params)
-        command[1] = self.lagged_tilt(stamp_ns, command[0], command[1])
-        return ControlOutput(command, tau, surface, error, eta_d,
-                             *saturation(command, self._at_u_min, self._at_u_max))
+        first_step = self._stamp_ns is None
+        dt_s = 0.0 if self._stamp_ns is None else max(stamp_ns - self._stamp_ns, 0) / 1e9
+        tilt_lag_s_N2 = self.config.tilt_lag_s_N2
+        result = control_update(
+            eta, nu, reference_eta, reference_eta_dot, reference_eta_ddot, lumped_uncertainty,
+            self._state, self._estimate_gain(dt_s), first_step, self._use_estimate,
+            -1.0 if first_step or tilt_lag_s_N2 <= 0.0 else dt_s, tilt_lag_s_N2, self._gains,
+            self._switching, self.config.cross_track_lookahead_m, self._max_crab,
+            self._weights_and_limits, self._secondary_axes, self._packed_params)
+        self._stamp_ns = stamp_ns
+        return result
 
 
 def load_controller_config(path: str | Path | None = None, **overrides: Any) -> ControllerConfig:

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from airship_controller.smc import (
     SlidingModeController,
+    lagged_tilt,
     load_controller_config,
     saturation,
     turn_side_force,
@@ -95,18 +96,17 @@ def test_each_dof_of_the_estimate_has_its_own_lag(vehicle: Vehicle) -> None:
     lags = (0.3, 0.3, 0.3, 0.3, 0.3, 0.05)
     usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc',
                                                                  estimate_filter_s=lags))
-    usmc.filtered_estimate(0, np.zeros(6))
-    after = usmc.filtered_estimate(100_000_000, np.ones(6))         # a unit step, 0.1 s later
-    np.testing.assert_allclose(after, 1.0 - np.exp(-0.1 / np.array(lags)))
+    eta, nu, reference = state_and_reference(0)
+    usmc.command(0, eta, nu, reference, np.zeros(6))
+    usmc.command(100_000_000, eta, nu, reference, np.ones(6))     # a unit step, 0.1 s later
+    np.testing.assert_allclose(usmc._state[:6], 1.0 - np.exp(-0.1 / np.array(lags)))
 
 
 def test_the_tilt_lags_by_more_the_smaller_the_thrust(vehicle: Vehicle) -> None:
     config = load_controller_config()
     for thrust_N in (3.7, vehicle.u_max[0]):
-        controller = SlidingModeController(vehicle, config)
-        assert controller.lagged_tilt(0, thrust_N, 0.0) == 0.0      # the first one passes
-        lag = config.tilt_lag_s_N2 / thrust_N**2
-        assert controller.lagged_tilt(round(lag * 1e9), thrust_N, 1.0) == pytest.approx(
+        lag_s = config.tilt_lag_s_N2 / thrust_N**2
+        assert lagged_tilt(0.0, 1.0, thrust_N, lag_s, config.tilt_lag_s_N2) == pytest.approx(
             1.0 - math.exp(-1.0))
     assert 0.1 < config.tilt_lag_s_N2 / 3.7**2 < 0.5                # ~0.3 s at the trim thrust
     assert config.tilt_lag_s_N2 / vehicle.u_max[0]**2 < 0.01        # at full thrust, none
