@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from airship_model import model
 from airship_model.scenario import Scenario
@@ -21,15 +22,40 @@ class PlantDivergedError(RuntimeError):
     """The simulated airship left the region where the model holds (pitch near 90 deg, NaN)."""
 
 
-@dataclass(frozen=True)
-class Odometry:
+class Odometry(NamedTuple):
     """One odometry sample in the cores' frames: eta (NED, ZYX Euler) and nu (body FRD), with the
-    per-axis standard deviations of its noise, stamped with sim time t (s)."""
+    per-axis standard deviations of its noise, stamped with sim time t (s). A named tuple: made
+    at 500 Hz, it costs a quarter of what a frozen dataclass does."""
 
     t: float
     eta: np.ndarray
     nu: np.ndarray
     std: np.ndarray
+
+
+@njit(cache=True)
+def advanced(t: float, x: np.ndarray, command: np.ndarray, step_s: float,
+             packed_params: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The state one RK4 step of step_s (s) after x at t (s), and whether it is still where the
+    model holds (finite, |pitch| <= MAX_PITCH_RAD); its Euler angles wrapped if so."""
+    x_next = model.rk4_step(t, x, command, step_s, packed_params)
+    valid = model.all_finite(x_next) and abs(x_next[4]) <= MAX_PITCH_RAD
+    if valid:
+        model.wrap_euler_angles(x_next)
+    return x_next, valid
+
+
+@njit(cache=True)
+def with_noise(x: np.ndarray, draw: np.ndarray, std: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """(eta, nu) of state x plus the noise draw (12 standard normal values) scaled by the
+    per-axis std, the Euler angles wrapped."""
+    eta, nu = np.empty(6), np.empty(6)
+    for i in range(6):
+        eta[i] = x[i] + draw[i] * std[i]
+        nu[i] = x[6 + i] + draw[6 + i] * std[6 + i]
+    model.wrap_euler_angles(eta)
+    return eta, nu
 
 
 class Plant:
@@ -59,6 +85,7 @@ class Plant:
         cache) the jitted model now rather than in a run's first step."""
         plant = cls(scenario)
         plant.step(np.zeros(6))
+        plant.measured_odometry()
         plant.true_lumped_uncertainty()
 
     @property
@@ -78,13 +105,12 @@ class Plant:
 
     def step(self, command: np.ndarray) -> None:
         """Integrate one step with actuator command u (N, rad; clipped and lagged by the plant)."""
-        x = model.rk4_step(self.t, self.x, command, self.step_s, self._sample.packed_params)
-        if not model.all_finite(x) or abs(x[4]) > MAX_PITCH_RAD:
+        x, valid = advanced(self.t, self.x, command, self.step_s, self._sample.packed_params)
+        if not valid:
             raise PlantDivergedError(
                 f'the plant diverged at t = {self.t + self.step_s:.3f} s: pitch '
                 f'{math.degrees(x[4]):.1f} deg (limit {math.degrees(MAX_PITCH_RAD):.0f}), '
                 f'state {np.array2string(x[:12], precision=3)}')
-        model.wrap_euler_angles(x)
         self.x = x
         self.k += 1
         self._sample = self.environment.sample(self.t)
@@ -96,10 +122,8 @@ class Plant:
     def measured_odometry(self) -> Odometry:
         """State as an off-the-shelf navigation filter reports it: true plus seeded white noise."""
         std = self._sample.noise_std
-        noise = self.environment.noise_rng.standard_normal(12) * std
-        eta = self.x[:6] + noise[:6]
-        model.wrap_euler_angles(eta)
-        return Odometry(self.t, eta, self.x[6:12] + noise[6:], std.copy())
+        eta, nu = with_noise(self.x, self.environment.noise_rng.standard_normal(12), std)
+        return Odometry(self.t, eta, nu, std.copy())
 
     def applied_actuators(self) -> np.ndarray:
         """Actuator positions the plant applies now (after limits and lags), N and rad."""
