@@ -9,13 +9,13 @@ reference acceleration V^2 kappa are continuous (the reference is C2). Positions
 
 from __future__ import annotations
 
-import bisect
 import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from airship_model.scenario import Circle, FigureEight, RoundedSquare, Trajectory, Waypoints
 
@@ -33,6 +33,104 @@ class Reference:
     eta_ddot: np.ndarray
 
 
+#: The kinds of segment the jitted reference knows: a straight, a smooth turn (the curvature
+#: of the module docstring), an arc of constant curvature (a circle).
+STRAIGHT, SMOOTH_TURN, CONSTANT_TURN = 0, 1, 2
+
+
+@njit(cache=True)
+def segment_heading(kind: int, length_m: float, turn: float, sigma: float) -> float:
+    """Heading change (rad) since the start of a segment of this kind, length (m) and turn
+    (rad) at arc length sigma (m)."""
+    if kind == SMOOTH_TURN:
+        omega = 2.0 * math.pi / length_m
+        return 0.5 * (2.0 * turn / length_m) * (sigma - math.sin(omega * sigma) / omega)
+    if kind == CONSTANT_TURN:
+        return turn / length_m * sigma
+    return 0.0
+
+
+@njit(cache=True)
+def segment_curvature(kind: int, length_m: float, turn: float, sigma: float
+                      ) -> tuple[float, float]:
+    """Curvature (1/m) and its derivative along the path (1/m^2) at sigma (m)."""
+    if kind == SMOOTH_TURN:
+        omega = 2.0 * math.pi / length_m
+        peak = 2.0 * turn / length_m                   # 1/R at the apex, signed like the turn
+        return (0.5 * peak * (1.0 - math.cos(omega * sigma)),
+                0.5 * peak * omega * math.sin(omega * sigma))
+    if kind == CONSTANT_TURN:
+        return turn / length_m, 0.0
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def segment_displacement(kind: int, length_m: float, turn: float, sigma: float
+                         ) -> tuple[float, float]:
+    """(forward, right) displacement (m) after arc length sigma (m), in the segment's entry
+    frame: the heading's cosine and sine integrated by 24-point Gauss-Legendre."""
+    if kind == STRAIGHT:
+        return sigma, 0.0
+    forward = right = 0.0
+    for node, weight in zip(_GAUSS_NODES, _GAUSS_WEIGHTS):
+        heading = segment_heading(kind, length_m, turn, 0.5 * sigma * (node + 1.0))
+        forward += weight * math.cos(heading)
+        right += weight * math.sin(heading)
+    return 0.5 * sigma * forward, 0.5 * sigma * right
+
+
+@njit(cache=True)
+def altitude_at(knots_s: np.ndarray, altitudes_m: np.ndarray, s: float
+                ) -> tuple[float, float, float]:
+    """Altitude (m), its slope dh/ds and dh^2/ds^2 (1/m) at arc length s (m) of a profile
+    through `altitudes_m` at `knots_s` (`AltitudeProfile`)."""
+    if knots_s.size == 1 or s <= knots_s[0]:
+        return altitudes_m[0], 0.0, 0.0
+    if s >= knots_s[-1]:
+        return altitudes_m[-1], 0.0, 0.0
+    i = np.searchsorted(knots_s, s, side='right') - 1
+    span = knots_s[i + 1] - knots_s[i]
+    rise = altitudes_m[i + 1] - altitudes_m[i]
+    x = (s - knots_s[i]) / span
+    step = x**3 * (10 - 15 * x + 6 * x * x)
+    slope = 30 * x * x * (1 - x) ** 2
+    curve = 60 * x * (1 - x) * (1 - 2 * x)
+    return altitudes_m[i] + rise * step, rise * slope / span, rise * curve / span**2
+
+
+@njit(cache=True)
+def reference_rows(distance_m: float, speed_m_s: float, speed_rate_m_s2: float, closed: bool,
+                   starts_s: np.ndarray, kinds: np.ndarray, lengths_m: np.ndarray,
+                   turns: np.ndarray, positions_ned_m: np.ndarray, headings: np.ndarray,
+                   knots_s: np.ndarray, altitudes_m: np.ndarray) -> np.ndarray:
+    """`Path2D.at` in one call, on the path's arrays (`Path2D.__init__`): the rows eta_d,
+    eta_dot_d and eta_ddot_d (NED, ZYX Euler) of a (3, 6) array."""
+    length_m = starts_s[-1]
+    s = distance_m % length_m if closed else min(distance_m, length_m)
+    index = min(np.searchsorted(starts_s, s, side='right') - 1, kinds.size - 1)
+    kind, segment_m, turn = kinds[index], lengths_m[index], turns[index]
+    sigma = s - starts_s[index]
+    psi0 = headings[index]
+    c0, s0 = math.cos(psi0), math.sin(psi0)
+    forward, right = segment_displacement(kind, segment_m, turn, sigma)
+    north = positions_ned_m[index, 0] + forward * c0 - right * s0
+    east = positions_ned_m[index, 1] + forward * s0 + right * c0
+    psi = psi0 + segment_heading(kind, segment_m, turn, sigma)
+    kappa, dkappa = segment_curvature(kind, segment_m, turn, sigma)
+    moving = distance_m < length_m or closed
+    speed, rate = (speed_m_s, speed_rate_m_s2) if moving else (0.0, 0.0)
+    c, s_ = math.cos(psi), math.sin(psi)
+    height, climb, climb_rate = altitude_at(knots_s, altitudes_m, s)
+    v2 = speed * speed
+    rows = np.zeros((3, 6))
+    rows[0, 0], rows[0, 1], rows[0, 2], rows[0, 5] = north, east, -height, psi
+    rows[1, 0], rows[1, 1], rows[1, 2], rows[1, 5] = (speed * c, speed * s_, -climb * speed,
+                                                      speed * kappa)
+    rows[2, 0], rows[2, 1] = rate * c - v2 * kappa * s_, rate * s_ + v2 * kappa * c
+    rows[2, 2], rows[2, 5] = -climb_rate * v2 - climb * rate, v2 * dkappa + rate * kappa
+    return rows
+
+
 @dataclass(frozen=True)
 class Segment:
     """A straight (`turn` 0) or a smooth turn of heading change `turn` rad (> 0 to the right)."""
@@ -41,33 +139,21 @@ class Segment:
     turn: float = 0.0
 
     @property
-    def peak_curvature(self) -> float:
-        """1/R of a turn at its apex, 1/m (signed like `turn`)."""
-        return 2.0 * self.turn / self.length_m if self.turn else 0.0
+    def kind(self) -> int:
+        """STRAIGHT or SMOOTH_TURN."""
+        return SMOOTH_TURN if self.turn else STRAIGHT
 
-    def heading(self, sigma: np.ndarray | float) -> np.ndarray | float:
+    def heading(self, sigma: float) -> float:
         """Heading change since the segment start at arc length sigma (m), rad."""
-        if not self.turn:
-            return 0.0 * np.asarray(sigma)
-        omega = 2.0 * math.pi / self.length_m
-        return 0.5 * self.peak_curvature * (sigma - np.sin(omega * sigma) / omega)
+        return segment_heading(self.kind, self.length_m, self.turn, sigma)
 
     def curvature(self, sigma: float) -> tuple[float, float]:
         """Curvature (1/m) and its derivative along the path (1/m^2) at sigma."""
-        if not self.turn:
-            return 0.0, 0.0
-        omega = 2.0 * math.pi / self.length_m
-        return (0.5 * self.peak_curvature * (1.0 - math.cos(omega * sigma)),
-                0.5 * self.peak_curvature * omega * math.sin(omega * sigma))
+        return segment_curvature(self.kind, self.length_m, self.turn, sigma)
 
     def displacement(self, sigma: float) -> tuple[float, float]:
         """(forward, right) displacement after arc length sigma, in the segment's entry frame, m."""
-        if not self.turn:
-            return sigma, 0.0
-        nodes = 0.5 * sigma * (_GAUSS_NODES + 1.0)
-        headings = self.heading(nodes)
-        return (0.5 * sigma * float(_GAUSS_WEIGHTS @ np.cos(headings)),
-                0.5 * sigma * float(_GAUSS_WEIGHTS @ np.sin(headings)))
+        return segment_displacement(self.kind, self.length_m, self.turn, sigma)
 
 
 def smooth_turn(turn: float, min_radius_m: float) -> Segment:
@@ -86,7 +172,6 @@ class Path2D:
         self.closed = closed
         self.altitude = altitude
         self.starts_s = np.concatenate([[0.0], np.cumsum([s.length_m for s in self.segments])])
-        self._starts = self.starts_s.tolist()          # for bisect: a third of searchsorted
         self.length_m = float(self.starts_s[-1])
         positions = [np.asarray(start_ned, dtype=float)]
         headings = [start_heading]
@@ -97,7 +182,12 @@ class Path2D:
                              + right * np.array([-math.sin(psi), math.cos(psi)]))
             headings.append(psi + float(segment.heading(segment.length_m)))
         self._positions = [(float(p[0]), float(p[1])) for p in positions]
-        self._headings = headings
+        #: What `reference_rows` takes: per segment its kind, length, turn, and the position
+        #: (NED, m) and heading (rad) where it starts.
+        self._arrays = (np.array([seg.kind for seg in self.segments], dtype=np.int64),
+                        np.array([seg.length_m for seg in self.segments]),
+                        np.array([seg.turn for seg in self.segments]),
+                        np.array(self._positions), np.array(headings))
 
     def closure_error_m(self) -> float:
         """Distance between the end and the start of a closed path, m (0 for a proper loop)."""
@@ -112,36 +202,23 @@ class Path2D:
         """Pose, velocity and acceleration of the reference at time t (s), at the path's speed."""
         return self.at(self.speed_m_s * t, self.speed_m_s, 0.0, t)
 
+    def reference_rows(self, t: float) -> np.ndarray:
+        """`reference` as the node's 500 Hz step takes it: the rows eta_d, eta_dot_d, eta_ddot_d
+        of one array."""
+        return self.rows(self.speed_m_s * t, self.speed_m_s, 0.0)
+
     def at(self, distance_m: float, speed_m_s: float, speed_rate_m_s2: float, t: float
            ) -> Reference:
         """The reference `distance_m` along the path (laps counted) flown at this speed (m/s) and
         tangential acceleration (m/s^2), stamped t (s); at rest past the end of an open path."""
-        s = distance_m
-        if self.closed:
-            s %= self.length_m
-        else:
-            s = min(s, self.length_m)
-        index = min(bisect.bisect_right(self._starts, s) - 1, len(self.segments) - 1)
-        segment = self.segments[index]
-        sigma = s - self._starts[index]
-        psi0 = self._headings[index]
-        c0, s0 = math.cos(psi0), math.sin(psi0)
-        forward, right = segment.displacement(sigma)
-        north = self._positions[index][0] + forward * c0 - right * s0
-        east = self._positions[index][1] + forward * s0 + right * c0
-        psi = psi0 + float(segment.heading(sigma))
-        kappa, dkappa = segment.curvature(sigma)
-        moving = distance_m < self.length_m or self.closed
-        speed, rate = (speed_m_s, speed_rate_m_s2) if moving else (0.0, 0.0)
-        c, s_ = math.cos(psi), math.sin(psi)
-        height, climb, climb_rate = self.altitude(s)
-        v2 = speed * speed
-        return Reference(
-            t,
-            np.array([north, east, -height, 0.0, 0.0, psi]),
-            np.array([speed * c, speed * s_, -climb * speed, 0.0, 0.0, speed * kappa]),
-            np.array([rate * c - v2 * kappa * s_, rate * s_ + v2 * kappa * c,
-                      -climb_rate * v2 - climb * rate, 0.0, 0.0, v2 * dkappa + rate * kappa]))
+        eta, eta_dot, eta_ddot = self.rows(distance_m, speed_m_s, speed_rate_m_s2)
+        return Reference(t, eta, eta_dot, eta_ddot)
+
+    def rows(self, distance_m: float, speed_m_s: float, speed_rate_m_s2: float) -> np.ndarray:
+        """`at`'s eta_d, eta_dot_d and eta_ddot_d as the rows of a (3, 6) array, in one jitted
+        call."""
+        return reference_rows(distance_m, speed_m_s, speed_rate_m_s2, self.closed, self.starts_s,
+                              *self._arrays, self.altitude.knots_s, self.altitude.altitudes_m)
 
 
 class AltitudeProfile:
@@ -158,19 +235,7 @@ class AltitudeProfile:
 
     def __call__(self, s: float) -> tuple[float, float, float]:
         """Altitude (m), its slope dh/ds and dh^2/ds^2 (1/m) at arc length s (m)."""
-        if len(self.knots_s) == 1 or s <= self.knots_s[0]:
-            return float(self.altitudes_m[0]), 0.0, 0.0
-        if s >= self.knots_s[-1]:
-            return float(self.altitudes_m[-1]), 0.0, 0.0
-        i = int(np.searchsorted(self.knots_s, s, side='right')) - 1
-        span = self.knots_s[i + 1] - self.knots_s[i]
-        rise = self.altitudes_m[i + 1] - self.altitudes_m[i]
-        x = (s - self.knots_s[i]) / span
-        step = x**3 * (10 - 15 * x + 6 * x * x)
-        slope = 30 * x * x * (1 - x) ** 2
-        curve = 60 * x * (1 - x) * (1 - 2 * x)
-        return (float(self.altitudes_m[i] + rise * step), float(rise * slope / span),
-                float(rise * curve / span**2))
+        return altitude_at(self.knots_s, self.altitudes_m, s)
 
 
 def corner_setback_m(turn: float, min_radius_m: float) -> float:
@@ -265,11 +330,9 @@ def circle(config: Circle) -> TrajectoryGenerator:
 class _ConstantTurn(Segment):
     """An arc of constant curvature `turn / length_m` (a circle)."""
 
-    def heading(self, sigma: np.ndarray | float) -> np.ndarray | float:
-        return self.turn / self.length_m * np.asarray(sigma)
-
-    def curvature(self, sigma: float) -> tuple[float, float]:
-        return self.turn / self.length_m, 0.0
+    @property
+    def kind(self) -> int:
+        return CONSTANT_TURN
 
 
 def figure_eight(config: FigureEight) -> TrajectoryGenerator:

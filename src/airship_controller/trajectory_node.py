@@ -46,15 +46,15 @@ class TrajectoryStep:
             self._start = stamp
         t = (stamp - self._start) / 1e9
         if self.retimer is None:
-            reference = self.trajectory.reference(t)
+            eta, eta_dot, eta_ddot = self.trajectory.path.reference_rows(t)
         else:
             state = inputs.get(contract.ESTIMATE_ODOM.name)
             lumped = inputs.get(contract.ESTIMATE_LUMPED_UNCERTAINTY.name)
             reference = self.retimer.reference(
                 t, None if state is None else state['eta'], None if state is None else state['nu'],
                 None if lumped is None else lumped['lumped_uncertainty'])
-        return {contract.REFERENCE.name: {'eta': reference.eta, 'eta_dot': reference.eta_dot,
-                                          'eta_ddot': reference.eta_ddot}}
+            eta, eta_dot, eta_ddot = reference.eta, reference.eta_dot, reference.eta_ddot
+        return {contract.REFERENCE.name: {'eta': eta, 'eta_dot': eta_dot, 'eta_ddot': eta_ddot}}
 
     def status(self) -> dict[str, object]:
         return {}
