@@ -179,6 +179,22 @@ def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: n
     return (posterior, 0.5 * (updated + updated.T), system, system_inv, gain, innovation)
 
 
+@njit(cache=True)
+def predicted_update(x_prior: np.ndarray, covariance_prior: np.ndarray, eta: np.ndarray,
+                     nu: np.ndarray, noise: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                np.ndarray, np.ndarray, bool]:
+    """`linear_update` of a prior with the odometry z = [eta, nu]: (x, P, S, S^-1, K, y, z,
+    whether the prior and the posterior are finite)."""
+    z = np.empty(eta.shape[0] + nu.shape[0])
+    z[:eta.shape[0]] = eta
+    z[eta.shape[0]:] = nu
+    posterior, covariance, system, system_inv, gain, innovation = linear_update(
+        x_prior, covariance_prior, z, noise)
+    finite = model.all_finite(x_prior) and model.all_finite(posterior)
+    return posterior, covariance, system, system_inv, gain, innovation, z, finite
+
+
 def wrap_angles(values: np.ndarray) -> np.ndarray:
     """Wrap the Euler-angle columns (3:6 of the last axis) to [-pi, pi), rad, in place."""
     values[..., ANGLES] = (values[..., ANGLES] + np.pi) % (2.0 * np.pi) - np.pi
@@ -238,9 +254,30 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
     def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,  # noqa: N803
                **hx_args: Any) -> None:
         """Kalman update for the linear measurement of eta and nu (see the module docstring)."""
-        self.x, self.P, self.S, self.SI, self.K, self.y = linear_update(
-            self.x, self.P, np.asarray(z, dtype=float), self.R if R is None else R)
-        self.z = np.array(z, copy=True)
+        self._posterior(*linear_update(self.x, self.P, np.asarray(z, dtype=float),
+                                       self.R if R is None else R), np.array(z, copy=True))
+
+    def update_predicted(self, predicted: tuple[np.ndarray, np.ndarray, np.ndarray],
+                         eta: np.ndarray, nu: np.ndarray, R: np.ndarray) -> bool:  # noqa: N803
+        """`predict` with a prediction made ahead (x_prior, P_prior, sigma points), then
+        `update` with z = [eta, nu], in one jitted call: the observer's usual step. False, and
+        the filter unchanged, when the prior or the posterior is not finite or S is singular
+        (the guarded steps of `LumpedUncertaintyObserver.observe` then take it)."""
+        try:
+            *posterior, z, finite = predicted_update(predicted[0], predicted[1], eta, nu, R)
+        except np.linalg.LinAlgError:
+            return False
+        if not finite:
+            return False
+        self.x_prior, self.P_prior, self.sigmas_f = predicted
+        self._posterior(*posterior, z)
+        return True
+
+    def _posterior(self, x: np.ndarray, P: np.ndarray, S: np.ndarray,  # noqa: N803
+                   SI: np.ndarray, K: np.ndarray, y: np.ndarray,  # noqa: N803
+                   z: np.ndarray) -> None:
+        """The filter's state and filterpy's attributes after an update."""
+        self.x, self.P, self.S, self.SI, self.K, self.y, self.z = x, P, S, SI, K, y, z
         self.x_post, self.P_post = self.x, self.P
         self._log_likelihood = None
         self._likelihood = None
@@ -335,12 +372,13 @@ class LumpedUncertaintyObserver:
 
     @classmethod
     def compile(cls, vehicle: Vehicle, config: ObserverConfig) -> None:
-        """Run a throwaway observer of `vehicle` through two steps, so that numba compiles (or
+        """Run a throwaway observer of `vehicle` through three steps, so that numba compiles (or
         loads from its cache) the filter's kernels now rather than in a run's first step."""
         observer = cls(vehicle, config)
-        for stamp in (0, round(config.nominal_step_s * 1e9)):
+        step_ns = round(config.nominal_step_s * 1e9)
+        for stamp in (0, step_ns, 2 * step_ns):             # the last from a prediction ahead
             observer.observe(stamp, np.zeros(6), np.zeros(6))
-        observer.predict_ahead()
+            observer.predict_ahead()
 
     def predict_ahead(self) -> None:
         """Make the prediction for the next odometry, expected one step (the last one) after the
@@ -375,38 +413,54 @@ class LumpedUncertaintyObserver:
         """Fuse one odometry sample stamped `stamp_ns` (integer ns: the time step between two
         samples is exact); `std` is its per-axis 1-sigma (zeros or None: the configured
         default)."""
-        z = np.concatenate([eta, nu])
         r = self._measurement_noise(std)
         ukf = self.filter
         if self._stamp_ns is None:
+            z = np.concatenate([eta, nu])
             ukf.x = np.concatenate([z, np.zeros(6)])
             ukf.P = self._p0.copy()
         else:
             dt = (stamp_ns - self._stamp_ns) / 1e9
             applied = self._applied if self._applied is not None else self._command
             ukf.Q = self._process_noise(dt)
-            ahead = ({'predicted': self._ahead[1:]}          # made for this stamp: it cannot
-                     if self._ahead is not None and self._ahead[0] == stamp_ns else {})   # fail
+            ahead = (self._ahead[1:] if self._ahead is not None and self._ahead[0] == stamp_ns
+                     else None)                          # made for this stamp
             self._ahead = None
-            def mean_only() -> None:
-                ukf.x = observer_transition(ukf.x, dt, applied, self.params)
-
-            resets = self.covariance_resets
-            self._guarded(lambda: ukf.predict(dt=dt, applied=applied, **ahead), mean_only)
+            if ahead is not None and ukf.update_predicted(ahead, eta, nu, r):
+                z = ukf.z
+                self._resets_in_a_row = 0
+            else:
+                z = np.concatenate([eta, nu])
+                self._guarded_step(stamp_ns, dt, applied, ahead, z, r)
             self._applied = model.actuator_lag_exact(applied, self._command, dt,
                                                      self._packed_params)
-            self._guarded(lambda: ukf.update(z, R=r), lambda: None)
-            self._resets_in_a_row = self._resets_in_a_row + 1 if self.covariance_resets > resets else 0
-            if self._resets_in_a_row >= MAX_CONSECUTIVE_RESETS:
-                raise ObserverDivergedError(
-                    f'the observer reset its covariance on {self._resets_in_a_row} odometry samples '
-                    f'in a row (at {stamp_ns / 1e9:.3f} s): its tuning or the odometry is wrong')
         self._step_ns = None if self._stamp_ns is None else stamp_ns - self._stamp_ns
         self._stamp_ns = stamp_ns
         self._last_measurement = z
         x, covariance = ukf.x, ukf.P
         return ObserverEstimate(stamp_ns / 1e9, x[:6], x[6:12], x[12:], covariance[:12, :12],
                                 covariance[12:, 12:], self.covariance_resets, ukf.y, ukf.SI)
+
+    def _guarded_step(self, stamp_ns: int, dt: float, applied: np.ndarray,
+                      predicted: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+                      z: np.ndarray, r: np.ndarray) -> None:
+        """Predict over dt (s) with the `applied` actuators (or take the prediction made ahead),
+        then update with z and R, each guarded (`_guarded`); ObserverDivergedError once the
+        covariance was reset on MAX_CONSECUTIVE_RESETS odometry samples in a row."""
+        ukf = self.filter
+
+        def mean_only() -> None:
+            ukf.x = observer_transition(ukf.x, dt, applied, self.params)
+
+        resets = self.covariance_resets
+        ahead = {} if predicted is None else {'predicted': predicted}   # which cannot fail
+        self._guarded(lambda: ukf.predict(dt=dt, applied=applied, **ahead), mean_only)
+        self._guarded(lambda: ukf.update(z, R=r), lambda: None)
+        self._resets_in_a_row = self._resets_in_a_row + 1 if self.covariance_resets > resets else 0
+        if self._resets_in_a_row >= MAX_CONSECUTIVE_RESETS:
+            raise ObserverDivergedError(
+                f'the observer reset its covariance on {self._resets_in_a_row} odometry samples '
+                f'in a row (at {stamp_ns / 1e9:.3f} s): its tuning or the odometry is wrong')
 
     def _measurement_noise(self, std: np.ndarray | None) -> np.ndarray:
         """R from the odometry's per-axis std (rebuilt only when its bytes change), else the

@@ -189,6 +189,26 @@ def test_a_prediction_made_ahead_is_used_when_its_stamp_comes_and_only_then(
         predicted_ahead().observe(5_000_000, *samples[2][1:3])   # another: predicted anew
 
 
+def test_a_prediction_made_ahead_that_is_not_finite_is_reset_as_without_it(
+        vehicle: Vehicle) -> None:
+    """The usual step takes the prediction made ahead in one call; when that prior is not
+    finite, the guarded step resets the filter exactly as it does without the prediction."""
+    _, samples = flight_data(3)
+    estimates = []
+    for ahead in (False, True):
+        observer = LumpedUncertaintyObserver(vehicle, load_observer_config())
+        for stamp, (_, eta, nu, command) in zip((0, 2_000_000), samples):
+            observer.observe(stamp, eta, nu)
+            observer.command(command)
+        observer.filter.x[12] = np.inf                   # the lumped uncertainty blows up
+        if ahead:
+            observer.predict_ahead()
+        estimates.append(observer.observe(4_000_000, *samples[2][1:3]))
+    assert estimates[0].covariance_resets == estimates[1].covariance_resets == 1
+    for without, with_ahead in zip(estimates[0][1:6], estimates[1][1:6]):
+        assert np.all(np.isfinite(with_ahead)) and np.array_equal(without, with_ahead)
+
+
 def test_the_transition_into_shared_buffers_is_the_euler_step_bit_for_bit(params: np.void) -> None:
     """The 37 sigma points share one scratch and write into the sigma array: each is still
     x + dt [J nu, nu_dot] of the allocating kinematics and dynamics, whatever the scratch held."""
