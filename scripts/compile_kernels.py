@@ -2,11 +2,12 @@
 graph's nodes all start at once and would otherwise compile the same kernels together in their
 first step.
 
-`python scripts/compile_kernels.py cores`: the plant, observer and controller (they need nothing
-of airship_msgs, so they compile while it builds). `... io`: the codecs' frame conversions, the
-bag writer and the bag reader, on a bag of each topic's neutral message (no cores needed, so it
-runs beside `cores`). `... loop`: a 10 ms run of the in-process loop, its metrics and its bag
-written and read back, which loads what the two compiled and compiles what is left.
+`python scripts/compile_kernels.py cores`: the plant, observer, controller and reference (they
+need nothing of airship_msgs, so they compile while it builds). `... io`: the codecs' frame
+conversions, the bag writer and the bag reader, on a bag of each topic's neutral message (no
+cores needed, so it runs beside `cores`). `... loop`: a 10 ms run of the in-process loop, its
+metrics and its bag written and read back, which loads what the two compiled and compiles what
+is left.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 
 def compile_cores() -> None:
     from airship_controller.smc import SlidingModeController, load_controller_config
+    from airship_controller.trajectory import make_trajectory
     from airship_estimator.ukf import LumpedUncertaintyObserver, load_observer_config
     from airship_model.scenario import load_scenario
     from airship_sim.plant import Plant
@@ -27,6 +29,7 @@ def compile_cores() -> None:
     Plant.compile(scenario)
     LumpedUncertaintyObserver.compile(vehicle, load_observer_config())
     SlidingModeController.compile(vehicle, load_controller_config())
+    make_trajectory(scenario.trajectory).path.reference_rows(0.0)
 
 
 def compile_io() -> None:

@@ -27,6 +27,7 @@ class TrajectoryStep:
 
     def __init__(self, scenario: Scenario) -> None:
         self.trajectory = make_trajectory(scenario.trajectory)
+        self.trajectory.path.reference_rows(0.0)     # numba loads its kernel now, not in step 1
         self.retimer: ReferenceRetimer | None = None
         if scenario.reference_retiming.enabled:    # only then the node imports the planner
             from airship_controller import retiming
