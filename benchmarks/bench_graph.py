@@ -7,7 +7,8 @@ composed in) in real time, as `airship-sil run --realtime` flies it.
 The lockstep setups are measured in rounds, each round every setup once in turn, so that a
 stall of this noisy machine falls on one measurement of one round: the figures are the medians
 over the rounds (each round's values kept beside them), the ratio to the null ring the median
-of the rounds' ratios.
+of the rounds' ratios. The recorded 4-process runs also give each node's own step time, from
+its last /diagnostics period (medians over the rounds).
 
 Figures go to benchmarks/results/graph.json.
 `python benchmarks/bench_graph.py [--steps N] [--rounds N] [--realtime-s S]`.
@@ -29,6 +30,8 @@ from results_file import write_results
 from airship_controller.smc import load_controller_config
 from airship_estimator.ukf import load_observer_config
 from airship_model.scenario import load_scenario
+from airship_msgs import contract
+from airship_sil.bag import read_run
 from airship_sil.graph import (
     RT_PRIORITY,
     Graph,
@@ -39,6 +42,8 @@ from airship_sil.graph import (
 )
 
 RING = Path(__file__).with_name('null_ring.py')
+#: The nodes whose step times the recorded 4-process runs report.
+NODES = ('simulator', 'observer', 'controller', 'trajectory_generator')
 DOMAIN_BASE = 180 + os.getpid() % 10 * 4
 
 
@@ -74,27 +79,44 @@ def graph_run(directory: Path, steps: int, *, compose: bool, record: bool, realt
     return steps / seconds, directory / 'bag'
 
 
+def step_times_us(bag: Path) -> dict[str, float | None]:
+    """Each node's mean step time (us) over its last /diagnostics period in a recorded run, and
+    the observer's prediction ahead (`observer_prepare`); None where a run too short to have
+    reported after its first step has none."""
+    diagnostics = read_run(bag, {}).extra['diagnostics']
+    statuses = {name: diagnostics[f'{contract.NAMESPACE}/{name}'] for name in NODES}
+    figures = {name: status.get('step_time_mean_us') for name, status in statuses.items()}
+    figures['observer_prepare'] = statuses['observer'].get('prepare_time_mean_us')
+    return {name: None if value is None else float(value) for name, value in figures.items()}
+
+
 def measure(root: Path, steps: int, domain: int, rt_priority: int, round_index: int
-            ) -> dict[str, float]:
-    """Steps per second of each lockstep setup at `rt_priority`, one measurement each."""
+            ) -> tuple[dict[str, float], dict[str, float | None]]:
+    """Steps per second of each lockstep setup at `rt_priority`, one measurement each, and the
+    nodes' step times (us) in the recorded 4-process graph."""
     rates: dict[str, float] = {}
     rates['null_ring_multi_process'] = ring_steps_per_s(steps, False, domain, rt_priority)
     rates['null_ring_composed'] = ring_steps_per_s(steps, True, domain, rt_priority)
+    step_times: dict[str, float | None] = {}
     for name, compose, record in (('graph_multi_process', False, False),
                                   ('graph_composed', True, False),
                                   ('graph_multi_process_recorded', False, True),
                                   ('graph_composed_recorded', True, True)):
-        rates[name], _ = graph_run(root / f'{name}-{rt_priority}-{round_index}', steps,
-                                   compose=compose, record=record, realtime=False,
-                                   domain_id=domain, rt_priority=rt_priority)
-    return rates
+        rates[name], bag = graph_run(root / f'{name}-{rt_priority}-{round_index}', steps,
+                                     compose=compose, record=record, realtime=False,
+                                     domain_id=domain, rt_priority=rt_priority)
+        if record and not compose:
+            step_times = step_times_us(bag)
+    return rates, step_times
 
 
 def lockstep_figures(root: Path, steps: int, rounds: int, domain: int, rt_priority: int
                      ) -> dict[str, object]:
     """The medians over `rounds` rounds of `measure`, each round's rates, the ratio of the
-    4-process graph to the null ring (median of the rounds') and the real-time factors."""
-    measured = [measure(root, steps, domain, rt_priority, k) for k in range(rounds)]
+    4-process graph to the null ring (median of the rounds'), the real-time factors and the
+    nodes' step times in the recorded 4-process graph (medians)."""
+    measured, step_times = zip(*(measure(root, steps, domain, rt_priority, k)
+                                 for k in range(rounds)))
     names = list(measured[0])
     medians = {name: statistics.median(rates[name] for rates in measured) for name in names}
     ratios = [rates['graph_multi_process'] / rates['null_ring_multi_process'] for rates in measured]
@@ -103,7 +125,16 @@ def lockstep_figures(root: Path, steps: int, rounds: int, domain: int, rt_priori
                                             for name in names},
             'multi_process_over_null_ring': statistics.median(ratios),
             'multi_process_over_null_ring_rounds': ratios,
-            'real_time_factor': {name: rate * 0.002 for name, rate in medians.items()}}
+            'real_time_factor': {name: rate * 0.002 for name, rate in medians.items()},
+            'multi_process_recorded_step_time_us': {
+                name: median_or_none([times[name] for times in step_times])
+                for name in step_times[0]}}
+
+
+def median_or_none(values: list[float | None]) -> float | None:
+    """The median of the values that are not None (None if none is)."""
+    known = [value for value in values if value is not None]
+    return statistics.median(known) if known else None
 
 
 def realtime_figures(root: Path, realtime_s: float, domain: int, rt_priority: int,
