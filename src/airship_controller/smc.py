@@ -258,18 +258,20 @@ class SlidingModeController:
         self._switching = SWITCHING_FUNCTIONS.index(config.switching)
         self._gains = np.array([config.surface_slope, config.switching_gain, config.boundary_layer])
         self._secondary_axes = np.array(config.axis_priority) == 2
-        self._tau_weights = np.array(config.tau_weights)
-        self._input_weights = np.array(config.input_weights)
         u_min, u_max = vehicle.u_min, vehicle.u_max
         surface = min(-u_min[2], u_max[2], -u_min[3], u_max[3])
         aileron = config.aileron_share * surface
         thrust = u_max[0]
-        self._v_min = np.array([0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]])
-        self._v_max = np.array([thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]])
-        #: The rows `control_update` takes: the weights, the virtual inputs' limits, and the
-        #: actuators' limits moved in by 1e-9 of their unit (a command there sits at one).
-        self._weights_and_limits = np.array([self._tau_weights, self._input_weights, self._v_min,
-                                             self._v_max, u_min + 1e-9, u_max - 1e-9])
+        #: The rows `control_update` takes: the tau and input weights, the virtual inputs'
+        #: limits, and the actuators' limits moved in by 1e-9 of their unit (a command there
+        #: sits at one); the first four also by name, views of these rows.
+        self._weights_and_limits = np.array([
+            config.tau_weights, config.input_weights,
+            [0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]],
+            [thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]],
+            u_min + 1e-9, u_max - 1e-9])
+        self._tau_weights, self._input_weights, self._v_min, self._v_max = (
+            self._weights_and_limits[:4])
         self._max_crab = math.radians(config.max_crab_deg)
         self._filter_s = np.array(config.estimate_filter_s)
         self._lagged = self._filter_s > 0.0                # the DOFs the low-pass acts on
