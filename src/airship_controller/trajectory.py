@@ -200,7 +200,8 @@ class Path2D:
 
     def reference(self, t: float) -> Reference:
         """Pose, velocity and acceleration of the reference at time t (s), at the path's speed."""
-        return self.at(self.speed_m_s * t, self.speed_m_s, 0.0, t)
+        eta, eta_dot, eta_ddot = self.reference_rows(t)
+        return Reference(t, eta, eta_dot, eta_ddot)
 
     def reference_rows(self, t: float) -> np.ndarray:
         """`reference` as the node's 500 Hz step takes it: the rows eta_d, eta_dot_d, eta_ddot_d
