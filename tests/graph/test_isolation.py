@@ -4,13 +4,14 @@
   domain) before any of its processes starts; the first flies on as if alone.
 - A foreign publisher on one of the loop's inputs (a tool, a graph started at the same moment)
   makes the start barrier refuse: it wants exactly the writers the topology declares.
-- A node that stops answering (SIGSTOP) stalls the loop: the runner stops the graph within the
-  stall timeout plus 2 s, naming the node waited for.
+- A node that stops answering (SIGSTOP) stalls the loop: the runner kills the loop within the
+  stall timeout plus 2 s, naming the node waited for, and the recorder closes the bag.
 """
 
 from __future__ import annotations
 
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from airship_model.scenario import load_scenario
 from airship_msgs import contract
 from airship_runtime.ros import ros_qos
 from airship_sil.bag import read_run
-from airship_sil.graph import Graph, GraphError
+from airship_sil.graph import RECORDER_CLOSE_S, Graph, GraphError
 from airship_sil.loop import run_scenario
 from airship_sil.runlog import SIGNALS
 
@@ -41,6 +42,33 @@ def wait_for_steps(graph: Graph, sim_time_s: float, timeout_s: float = 120.0) ->
         assert time.monotonic() < deadline, 'the graph did not get going'
         assert graph.failed() is None, graph.failed().last_lines()
         graph.listener.poll(timeout_s=0.05, callbacks=50)
+
+
+class ExitWatch:
+    """When a process ended (killed, or reaped: its /proc entry a zombie or gone), seen from a
+    thread of its own while the test's thread waits on the graph (monotonic s)."""
+
+    def __init__(self, pid: int) -> None:
+        self._stat = Path(f'/proc/{pid}/stat')
+        self._ended: float | None = None
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+        self._thread.start()
+
+    def _watch(self) -> None:
+        while self._ended is None:
+            try:
+                state = self._stat.read_text().rsplit(')', 1)[1].split()[0]
+            except (OSError, IndexError):
+                state = 'gone'
+            if state in ('Z', 'X', 'gone'):
+                self._ended = time.monotonic()
+            time.sleep(0.01)
+
+    def after_s(self, since: float) -> float:
+        """Seconds from `since` (monotonic s) to the end; waits up to 10 s for it."""
+        self._thread.join(timeout=10.0)
+        assert self._ended is not None, 'the process did not end'
+        return self._ended - since
 
 
 def test_a_second_graph_on_the_domain_is_refused_and_the_first_flies_on(start_graph) -> None:
@@ -104,11 +132,17 @@ def test_a_stalled_node_stops_the_graph_and_is_named(start_graph) -> None:
     observer = graph.processes['observer'].popen
     observer.send_signal(signal.SIGSTOP)
     stalled_from = time.monotonic()
+    killed = ExitWatch(observer.pid)
     try:
         with pytest.raises(GraphError, match=r'the graph stalled at .* waiting for: '
                                              r'observer <- controller <- simulator'):
             graph.wait(timeout_s=120)
-        assert time.monotonic() - stalled_from <= STALL_TIMEOUT_S + 2.0
+        stopped_s = time.monotonic() - stalled_from
     finally:
         observer.send_signal(signal.SIGCONT)
+    # The watch fires, and kills the loop, within the stall timeout and 2 s of polling; the
+    # recorder then has RECORDER_CLOSE_S to write what it holds and close the bag.
+    assert killed.after_s(stalled_from) <= STALL_TIMEOUT_S + 2.0
+    assert stopped_s <= STALL_TIMEOUT_S + 2.0 + RECORDER_CLOSE_S
+    assert graph.bag_closed
     assert all(process.popen.poll() is not None for process in graph.processes.values())
