@@ -31,6 +31,7 @@ from airship_sil.graph import (
     DOMAIN_ID_RANGE,
     RT_PRIORITY,
     STALL_TIMEOUT_S,
+    START_TIMEOUT_S,
     GraphError,
     on_stop_signal,
 )
@@ -172,7 +173,8 @@ class GraphFlight:
             args.scenario, scenario, observer_config, controller_config, self.bag,
             realtime=args.realtime))
         self.graph = Graph(directory, parameters, domain_id, compose=not args.multi_process,
-                           stall_timeout_s=args.stall_timeout, rt_priority=args.rt_priority)
+                           stall_timeout_s=args.stall_timeout,
+                           start_timeout_s=args.start_timeout, rt_priority=args.rt_priority)
         self._progress = progress
         self._task = progress.add_task(kind.upper(), total=scenario.duration_s, status='starting')
         self._observation_points = make_trajectory(scenario.trajectory).observation_points
@@ -552,7 +554,7 @@ def replay_bag(args: argparse.Namespace) -> int:
     with domain(args) as domain_id:
         graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
                       replay=True, stall_timeout_s=args.stall_timeout,
-                      rt_priority=args.rt_priority)
+                      start_timeout_s=args.start_timeout, rt_priority=args.rt_priority)
         graph.run(timeout_s=args.timeout)
     comparison = compare_commands(bag, out / 'bag')
     (out / 'replay.json').write_text(json.dumps(
@@ -747,6 +749,23 @@ RT_PRIORITY_HELP = (f'SCHED_FIFO priority of the graph\'s processes, 0: the defa
                     f'(default {RT_PRIORITY}; without the right to it, the default scheduler)')
 
 
+def add_graph_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of a command that starts a graph: its domain, priority and watches."""
+    parser.add_argument('--domain-id', type=domain_id,
+                        help='ROS domain id of the graph (default: from the process id)')
+    parser.add_argument('--rt-priority', type=rt_priority, default=RT_PRIORITY,
+                        help=RT_PRIORITY_HELP)
+    parser.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
+                        help='stop the graph when sim time stands still this long, s '
+                             f'(default {STALL_TIMEOUT_S:g})')
+    parser.add_argument('--start-timeout', type=seconds(86_400), default=START_TIMEOUT_S,
+                        help='stop the graph when sim time has not moved this long after its '
+                             f'start, s (default {START_TIMEOUT_S:g}; a first start compiles '
+                             'numba\'s kernels)')
+    parser.add_argument('--timeout', type=seconds(7 * 86_400),
+                        help='stop the graph if it has not finished after this many s')
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog='airship-sil', description=__doc__)
     parser.add_argument('--debug', action='store_true', help='show the traceback of an error')
@@ -764,21 +783,13 @@ def build_parser() -> argparse.ArgumentParser:
                                   'and its recorder composed in one process)')
     closed_loop.add_argument('--realtime', action='store_true',
                              help='pace the simulator by the wall clock (default: lockstep)')
-    closed_loop.add_argument('--domain-id', type=domain_id,
-                             help='ROS domain id of the graph (default: from the process id)')
     closed_loop.add_argument('--source', choices=('simulator', 'telemetry'), default='simulator',
                              help='telemetry: no simulator; odometry from a real vehicle')
     closed_loop.add_argument('--odometry-qos', choices=('sensor_data', 'lockstep'),
                              default='sensor_data', help='telemetry: QoS of the odometry input')
     closed_loop.add_argument('--watchdog-timeout', type=seconds(60), default=0.5,
                              help='telemetry: safe command after this long without odometry, s')
-    closed_loop.add_argument('--rt-priority', type=rt_priority, default=RT_PRIORITY,
-                             help=RT_PRIORITY_HELP)
-    closed_loop.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
-                        help='stop the graph when sim time stands still this long, s '
-                             f'(default {STALL_TIMEOUT_S:g})')
-    closed_loop.add_argument('--timeout', type=seconds(7 * 86_400),
-                             help='stop the graph if it has not finished after this many s')
+    add_graph_arguments(closed_loop)
     closed_loop.add_argument('--controller', choices=sorted(CONTROLLERS), default='both')
     closed_loop.add_argument('--scenario', default='paper', help='packaged name or YAML path')
     closed_loop.add_argument('--duration', type=seconds(86_400),
@@ -800,12 +811,7 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--controller', choices=('smc', 'usmc'),
                         help='controller to replay through (default: the recorded one)')
     replay.add_argument('--out', help='output directory (default: next to the bag)')
-    replay.add_argument('--domain-id', type=domain_id, help='ROS domain id (default: from the process id)')
-    replay.add_argument('--rt-priority', type=rt_priority, default=RT_PRIORITY, help=RT_PRIORITY_HELP)
-    replay.add_argument('--stall-timeout', type=seconds(3600), default=STALL_TIMEOUT_S,
-                        help='stop the graph when sim time stands still this long, s '
-                             f'(default {STALL_TIMEOUT_S:g})')
-    replay.add_argument('--timeout', type=seconds(7 * 86_400), help='stop if not done after this many s')
+    add_graph_arguments(replay)
     replay.add_argument('--controller-params', help='ROS parameter file of the controller')
     replay.add_argument('--observer-params', help='ROS parameter file of the observer')
     replay.set_defaults(handler=replay_bag)

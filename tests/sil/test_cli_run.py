@@ -348,3 +348,20 @@ def test_a_run_interrupted_before_its_recorder_wrote_a_byte_has_flown_nothing(
     flight.bag.mkdir()
     (flight.bag / 'bag.mcap').touch()
     assert flight.partial_log() is None                       # begun, nothing written
+
+
+def test_start_timeout_stops_a_graph_whose_sim_time_has_not_moved_in_one_line(
+        tmp_path: Path, domain_ids) -> None:
+    """`--start-timeout` reaches the runner's start watch: 0.5 s is less than a node process
+    takes to import, so the graph is stopped before its first step, exit 1, and says so."""
+    out = tmp_path / 'slow-start'
+    result = airship_sil('run', '--controller', 'smc', '--start-timeout', '0.5', '--out', str(out),
+                         '--quiet', '--domain-id', str(domain_ids()), timeout_s=120)
+    assert result.returncode == 1, result.stderr
+    assert 'Traceback' not in result.stderr and result.stderr.count('\n') == 1
+    assert result.stderr.startswith('airship-sil: error: SMC: the graph did not get going: sim '
+                                    'time stood still for 0.5 s before its first steps; '), result.stderr
+    assert json.loads((out / 'run.json').read_text())['status'].startswith('failed: SMC: the graph')
+    running = [entry for entry in Path('/proc').iterdir() if entry.name.isdigit()
+               and str(out / 'smc' / 'ros_parameters.yaml') in _command_line(entry)]
+    assert running == []
