@@ -13,16 +13,13 @@ import html
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from airship_model.scenario import Scenario  # noqa: E402
-from airship_model.vehicle import ACTUATOR_NAMES, Vehicle  # noqa: E402
-from airship_sil.metrics import feasibility, tracking_errors  # noqa: E402
-from airship_sil.runlog import RunLog  # noqa: E402
+from airship_model.scenario import Scenario
+from airship_model.vehicle import ACTUATOR_NAMES, Vehicle
+from airship_sil.metrics import feasibility, tracking_errors
+from airship_sil.runlog import RunLog
 
 COLOURS = {'smc': 'tab:red', 'usmc': 'tab:blue'}
 AXES_D = ('X (N)', 'Y (N)', 'Z (N)', 'K (N m)', 'M (N m)', 'N (N m)')
@@ -31,6 +28,14 @@ AXES_DOF = ('x', 'y', 'z', 'phi', 'theta', 'psi')
 #: highest sample in time order: an axis is some 450 pixels wide at the figures' 90 dpi, so the
 #: picture stays the same while matplotlib draws 3,000 points of a line instead of 100,000.
 PLOT_BUCKETS = 1500
+
+
+def subplots(rows: int = 1, columns: int = 1, *, figsize: tuple[float, float],
+             constrained_layout: bool = False, **grid: Any) -> tuple[Figure, Any]:
+    """A figure of its own and its grid of axes (`Figure.subplots`; `figsize` in inches).
+    Without pyplot's global figures: nothing to close, and safe in Dask's worker threads."""
+    figure = Figure(figsize=figsize, constrained_layout=constrained_layout)
+    return figure, figure.subplots(rows, columns, **grid)
 
 
 def _envelope(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -62,8 +67,8 @@ def _colour(kind: str) -> str:
     return COLOURS.get(kind, 'tab:green')
 
 
-def figure_track(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
-    figure, axis = plt.subplots(figsize=(7, 7))
+def figure_track(runs: dict[str, RunLog], scenario: Scenario) -> Figure:
+    figure, axis = subplots(figsize=(7, 7))
     first = next(iter(runs.values()))
     reference = first['reference_eta']
     axis.plot(reference[:, 1], reference[:, 0], 'k--', lw=1, label='reference')
@@ -93,8 +98,8 @@ def figure_track(runs: dict[str, RunLog], scenario: Scenario) -> plt.Figure:
 
 def _six(runs: dict[str, RunLog], scenario: Scenario, signal: str, labels: tuple[str, ...],
          title: str, truth: str | None = None, limits: tuple[np.ndarray, np.ndarray] | None = None
-         ) -> plt.Figure:
-    figure, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+         ) -> Figure:
+    figure, axes = subplots(3, 2, figsize=(11, 8), sharex=True)
     for index, axis in enumerate(axes.T.ravel()):
         _shade(axis, scenario)
         for kind, log in runs.items():
@@ -117,10 +122,10 @@ def _six(runs: dict[str, RunLog], scenario: Scenario, signal: str, labels: tuple
 
 
 def figure_errors(runs: dict[str, RunLog], scenario: Scenario,
-                  infeasible: list[tuple[float, float]]) -> plt.Figure:
+                  infeasible: list[tuple[float, float]]) -> Figure:
     """Horizontal and heading errors; `infeasible`: the spans (s) whose reference the actuators
     cannot fly, shaded red."""
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    figure, (top, bottom) = subplots(2, 1, figsize=(11, 6), sharex=True)
     for axis in (top, bottom):
         _shade(axis, scenario)
         for start, end in infeasible:
@@ -169,7 +174,6 @@ def write_figures(runs: dict[str, RunLog], scenario: Scenario, vehicle: Vehicle,
     for name, figure in figures.items():
         paths[name] = out / f'{name}.png'
         figure.savefig(paths[name], dpi=90)
-        plt.close(figure)
     return paths
 
 

@@ -27,19 +27,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
+import pyarrow as pa
+import yaml
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pyarrow as pa  # noqa: E402
-import yaml  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
-
-from airship_sil.campaign.engine import succeeded  # noqa: E402
-from airship_sil.campaign.spec import Campaign  # noqa: E402
-from airship_sil.campaign.store import AXIS_PREFIX, METRIC_PREFIX, STATUSES  # noqa: E402
-from airship_sil.rundir import strict_json  # noqa: E402
+from airship_sil.campaign.engine import succeeded
+from airship_sil.campaign.spec import Campaign
+from airship_sil.campaign.store import AXIS_PREFIX, METRIC_PREFIX, STATUSES
+from airship_sil.report import subplots
+from airship_sil.rundir import strict_json
 
 SAMPLE_BINS = 6
 WORST_RUNS = 5
@@ -127,7 +125,7 @@ def maps(campaign: Campaign, table: pa.Table, quantity: Quantity, out: Path) -> 
     if len(axes) == 1:
         (path,) = axes
         level, labels = levels[path].index, levels[path].labels
-        figure, axis = plt.subplots(figsize=(7, 4))
+        figure, axis = subplots(figsize=(7, 4))
         for kind in controllers:
             axis.plot(range(len(labels)), _cells(quantity.values, kinds == kind, (level,),
                                                  (len(labels),), quantity.reduce),
@@ -145,7 +143,7 @@ def maps(campaign: Campaign, table: pa.Table, quantity: Quantity, out: Path) -> 
         if len(controllers) > 1:
             panels.append((f'{controllers[-1].upper()} - {controllers[0].upper()}',
                            per_kind[controllers[-1]] - per_kind[controllers[0]], True))
-        figure, plots = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.0),
+        figure, plots = subplots(1, len(panels), figsize=(4.2 * len(panels), 4.0),
                                      squeeze=False, constrained_layout=True)
         finite = np.concatenate([v[np.isfinite(v)] for v in per_kind.values()])
         low, high = quantity.limits or ((float(np.min(finite)), float(np.max(finite)))
@@ -240,7 +238,7 @@ def envelope_figure(edges: dict[str, Any], out: Path) -> Path | None:
     """The edge per controller against `per` (PNG)."""
     if not edges:
         return None
-    figure, axis = plt.subplots(figsize=(7, 4))
+    figure, axis = subplots(figsize=(7, 4))
     for kind, by_per in edges['edges'].items():
         labels = list(by_per)
         values = np.array([np.nan if v is None else v for v in by_per.values()], dtype=float)
@@ -298,9 +296,8 @@ def _slug(path: str) -> str:
     return path.replace('.', '_')
 
 
-def _save(figure: plt.Figure, path: Path) -> Path:
+def _save(figure: Figure, path: Path) -> Path:
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     return path
 
 
