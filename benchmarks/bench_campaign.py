@@ -22,7 +22,7 @@ from airship_sil.campaign.spec import load_campaign
 from airship_sil.campaign.store import ResultStore, schema
 
 #: 8 directions of a 3 m/s wind on 20 s of the sustained-wind lap, both controllers: 16 runs.
-CAMPAIGN = """\
+CAMPAIGN = '''\
 name: bench
 scenario: sustained-wind
 set:
@@ -30,7 +30,7 @@ set:
   disturbances.wind.end_s: 20.0
 grid:
   disturbances.wind.from_deg: {start: 0.0, stop: 315.0, num: 8}
-"""
+'''
 
 
 def warm_worker() -> None:

@@ -7,6 +7,7 @@ Writes benchmarks/results/codecs.json. Run: .venv/bin/python benchmarks/bench_co
 
 from __future__ import annotations
 
+import functools
 import timeit
 from typing import Any
 
@@ -62,11 +63,11 @@ def main() -> None:
             codec = topic_codec(topic, message_kind(steps[spec.name]))
             arrays = outputs[topic.name]
             data = codec.encode(stamp, arrays)
-            figures[topic.name] = {
-                'type': topic.type_name, 'bytes': len(data),
-                'encode_us': round(microseconds(lambda: codec.encode(stamp, arrays)), 2),
-                'decode_us': round(microseconds(lambda: codec.decode(data)), 2),
-                'carried_us': round(microseconds(lambda: codec.carried(arrays)), 2)}
+            calls = {'encode_us': functools.partial(codec.encode, stamp, arrays),
+                     'decode_us': functools.partial(codec.decode, data),
+                     'carried_us': functools.partial(codec.carried, arrays)}
+            figures[topic.name] = {'type': topic.type_name, 'bytes': len(data)} | {
+                name: round(microseconds(call), 2) for name, call in calls.items()}
     write_results('codecs', {'calls': CALLS, 'repeats': REPEATS, 'at_s': AT_S, 'topics': figures})
 
 

@@ -5,6 +5,7 @@ Writes benchmarks/results/plant.json. Run: .venv/bin/python benchmarks/bench_pla
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 
@@ -53,7 +54,7 @@ def main() -> None:
         for _ in range(3):
             local = Plant(scenario)
             local.k = round(start_s / scenario.step_s)
-            timings.append(best_of(1, lambda: run(local)))
+            timings.append(best_of(1, functools.partial(run, local)))
         return min(timings) / count
 
     rk4_s = best_of(5, rk4_only) / steps

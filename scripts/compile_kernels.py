@@ -35,7 +35,6 @@ def compile_cores() -> None:
 def compile_io() -> None:
     from airship_msgs import contract
     from airship_msgs.convert import topic_codec
-
     from airship_sil.bag import BagWriter, read_run
 
     topics = [topic for topic in contract.TOPICS if topic is not contract.DIAGNOSTICS]
@@ -52,7 +51,6 @@ def compile_io() -> None:
 
 def compile_loop() -> None:
     from airship_model.scenario import load_scenario
-
     from airship_sil.bag import read_run, write_run_bag
     from airship_sil.loop import run_scenario
     from airship_sil.metrics import run_metrics

@@ -320,7 +320,7 @@ def circle(config: Circle) -> TrajectoryGenerator:
     circumference = 2 * math.pi * config.radius_m
     # A constant-curvature segment: a "turn" whose curvature is flat at 1/R.
     path = Path2D([_ConstantTurn(circumference, sign * 2 * math.pi)],
-                  np.asarray(config.center_ned_m) + [config.radius_m, 0.0],
+                  np.asarray(config.center_ned_m) + np.array([config.radius_m, 0.0]),
                   sign * math.pi / 2, config.speed_m_s, closed=True,
                   altitude=AltitudeProfile.constant(config.altitude_m))
     quarter = circumference / 4 / config.speed_m_s

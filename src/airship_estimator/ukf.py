@@ -235,7 +235,7 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
         self._packed_params = packed_params
         self._spread = points.alpha**2 * (STATE_SIZE + points.kappa)
 
-    def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,  # noqa: N803
+    def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None,
                 **fx_args: Any) -> None:
         """Sigma points, process model and unscented transform in one call (filterpy's predict
         also re-draws sigma points from the prior for its update; the linear update needs none).
@@ -251,14 +251,14 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
         return unscented_prediction(self.x, self.P, self.Q, dt, applied, self._packed_params,
                                     self.Wm, self.Wc, self._spread)
 
-    def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,  # noqa: N803
+    def update(self, z: np.ndarray, R: Any = None, UT: Any = None, hx: Any = None,
                **hx_args: Any) -> None:
         """Kalman update for the linear measurement of eta and nu (see the module docstring)."""
         self._posterior(*linear_update(self.x, self.P, np.asarray(z, dtype=float),
                                        self.R if R is None else R), np.array(z, copy=True))
 
     def update_predicted(self, predicted: tuple[np.ndarray, np.ndarray, np.ndarray],
-                         eta: np.ndarray, nu: np.ndarray, R: np.ndarray) -> bool:  # noqa: N803
+                         eta: np.ndarray, nu: np.ndarray, R: np.ndarray) -> bool:
         """`predict` with a prediction made ahead (x_prior, P_prior, sigma points), then
         `update` with z = [eta, nu], in one jitted call: the observer's usual step. False, and
         the filter unchanged, when the prior or the posterior is not finite or S is singular
@@ -273,8 +273,8 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
         self._posterior(*posterior, z)
         return True
 
-    def _posterior(self, x: np.ndarray, P: np.ndarray, S: np.ndarray,  # noqa: N803
-                   SI: np.ndarray, K: np.ndarray, y: np.ndarray,  # noqa: N803
+    def _posterior(self, x: np.ndarray, P: np.ndarray, S: np.ndarray,
+                   SI: np.ndarray, K: np.ndarray, y: np.ndarray,
                    z: np.ndarray) -> None:
         """The filter's state and filterpy's attributes after an update."""
         self.x, self.P, self.S, self.SI, self.K, self.y, self.z = x, P, S, SI, K, y, z

@@ -33,7 +33,7 @@ NonNegative = typing.Annotated[Real, Field(ge=0)]
 Integer = typing.Annotated[int, Strict()]
 
 
-def Between(low: float, high: float, *, above: bool = False) -> Any:  # noqa: N802 (a type)
+def Between(low: float, high: float, *, above: bool = False) -> Any:
     """A finite number in [low, high] (in (low, high] if `above`)."""
     bound = Field(gt=low, le=high) if above else Field(ge=low, le=high)
     return typing.Annotated[Real, bound]
@@ -80,7 +80,7 @@ def read_yaml(path: Path) -> Any:
     except UnicodeDecodeError as exc:
         raise ConfigError(f'{path}: not a text file (byte {exc.start} is not UTF-8)') from None
     try:
-        return yaml.load(text, Loader=StrictLoader)
+        return yaml.load(text, Loader=StrictLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         where = getattr(exc, 'problem_mark', None)
         line = f' (line {where.line + 1})' if where is not None else ''

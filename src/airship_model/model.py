@@ -135,7 +135,7 @@ def mat_vec(a: np.ndarray, x: np.ndarray, out: np.ndarray | None = None) -> np.n
 @njit(cache=True)
 def all_finite(values: np.ndarray) -> bool:
     """Whether every value of a vector is finite (a third of numpy's reduction here)."""
-    for value in values:
+    for value in values:  # noqa: SIM110 (a loop that numba compiles, not a generator)
         if not math.isfinite(value):
             return False
     return True

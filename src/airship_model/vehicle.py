@@ -141,7 +141,7 @@ class Vehicle:
     def __post_init__(self) -> None:
         if max(abs(c) for c in self.r_G) >= self.L / 2:
             raise ValueError(f'r_G {list(self.r_G)} m lies outside the hull (|r_G| < L/2 = {self.L / 2})')
-        from airship_model.model import mass_matrix  # noqa: PLC0415 (model imports this module)
+        from airship_model.model import mass_matrix  # here: that module imports this one
 
         eigenvalues = np.linalg.eigvalsh(mass_matrix(self))
         if eigenvalues[0] <= 0:

@@ -16,7 +16,6 @@ from collections import deque
 from collections.abc import Callable
 
 from airship_msgs.convert import topic_codec
-
 from airship_runtime.join import Arrays, Joiner
 from airship_runtime.step import Step, message_kind
 from airship_runtime.topology import Topology

@@ -16,8 +16,6 @@ from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 import rclpy
-from airship_msgs.codec import CodecError, message_class, stamp_ns
-from airship_msgs.contract import Qos
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
 from rclpy.experimental.events_executor import EventsExecutor
@@ -27,6 +25,8 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from airship_msgs import contract, convert
+from airship_msgs.codec import CodecError, message_class, stamp_ns
+from airship_msgs.contract import Qos
 from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.deadlines import Deadlines
 from airship_runtime.join import STALL_REPORT_S, Joiner
@@ -542,7 +542,7 @@ def _run(build: Callable[[], Sequence[Node]], args: Sequence[str] | None,
             def resume() -> None:
                 try:
                     bus.drain()
-                except BaseException as exc:            # a Task would keep it to itself
+                except BaseException as exc:  # noqa: BLE001 (a Task would keep it to itself)
                     failures.append(exc)
                     request_stop('error')
             bus.wake = lambda: executor.create_task(resume)

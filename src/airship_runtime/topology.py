@@ -12,9 +12,8 @@ import functools
 from dataclasses import dataclass
 from typing import Literal
 
-from airship_msgs.contract import Qos, Topic
-
 from airship_msgs import contract
+from airship_msgs.contract import Qos, Topic
 
 Join = Literal['same', 'previous']
 Source = Literal['simulator', 'replay', 'telemetry']

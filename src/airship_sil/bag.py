@@ -14,17 +14,17 @@ import json
 import sys
 import zlib
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 import numpy as np
 import yaml
-from airship_msgs.codec import CodecError, decode_tree, message_class
 from rosbags.interfaces import Connection, MessageDefinitionFormat
 from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from airship_msgs import contract, convert
+from airship_msgs.codec import CodecError, decode_tree, message_class
 from airship_sil.chunks import ChunkError, read_topics
 from airship_sil.mcap_writer import ChunkedMcapWriter
 from airship_sil.runlog import SIGNALS, SOURCES_OF_SIGNALS, RunLog, wrap_pose_angles
@@ -93,7 +93,7 @@ class _Rosbag2Writer(Writer):
     """rosbags' rosbag2 writer (metadata.yaml, connections, message definitions) on
     ChunkedMcapStorage."""
 
-    STORAGE_PLUGINS = {StoragePlugin.MCAP: ChunkedMcapStorage}  # type: ignore[dict-item]
+    STORAGE_PLUGINS: ClassVar = {StoragePlugin.MCAP: ChunkedMcapStorage}
 
 
 class BagWriter:

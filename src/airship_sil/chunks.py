@@ -20,9 +20,10 @@ from typing import Protocol
 
 import numpy as np
 import zstandard
-from airship_msgs.codec import stamp_ns
 from lz4.frame import decompress as lz4_decompress
 from numba import njit
+
+from airship_msgs.codec import stamp_ns
 
 _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _CHUNK_INDEX = (
     0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08)

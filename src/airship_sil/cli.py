@@ -386,8 +386,8 @@ def run(args: argparse.Namespace) -> int:
         return run_telemetry(args, scenario, out)
     scenario = _scenario_from(args)
     out = run_directory(args, scenario)
-    from airship_controller.smc import load_controller_config   # the cores, once the scenario
-    from airship_estimator.ukf import load_observer_config      # and --out are good
+    from airship_controller.smc import load_controller_config  # the cores, once the scenario
+    from airship_estimator.ukf import load_observer_config  # and --out are good
     from airship_sil.analysis import write_analysis
 
     observer_config = load_observer_config(args.observer_params)
@@ -427,9 +427,7 @@ def run(args: argparse.Namespace) -> int:
 def report_interruption(interrupted: Interrupted, scenario: Scenario, out: Path,
                         logs: dict[str, RunLog]) -> int:
     """Write the metrics of the part flown, say so in one line; exit code 130."""
-    for kind, log in interrupted.logs.items():
-        if log is not None:
-            logs[kind] = log
+    logs |= {kind: log for kind, log in interrupted.logs.items() if log is not None}
     killed = f'; killed: {", ".join(interrupted.killed)}' if interrupted.killed else ''
     if logs:
         during = ' and '.join(kind.upper() for kind in interrupted.logs)
@@ -745,7 +743,7 @@ def integer(what: str, low: int, high: int) -> Callable[[str], int]:
 seed = integer('seed', 0, SEED_LIMIT - 1)
 domain_id = integer('domain id', *DOMAIN_ID_RANGE)
 rt_priority = integer('priority', 0, 99)
-RT_PRIORITY_HELP = (f'SCHED_FIFO priority of the graph\'s processes, 0: the default scheduler '
+RT_PRIORITY_HELP = (f"SCHED_FIFO priority of the graph's processes, 0: the default scheduler "
                     f'(default {RT_PRIORITY}; without the right to it, the default scheduler)')
 
 
@@ -761,7 +759,7 @@ def add_graph_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--start-timeout', type=seconds(86_400), default=START_TIMEOUT_S,
                         help='stop the graph when sim time has not moved this long after its '
                              f'start, s (default {START_TIMEOUT_S:g}; a first start compiles '
-                             'numba\'s kernels)')
+                             "numba's kernels)")
     parser.add_argument('--timeout', type=seconds(7 * 86_400),
                         help='stop the graph if it has not finished after this many s')
 
@@ -849,7 +847,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:                 # the reader of our output left (`| head`): quietly,
         return BROKEN_PIPE_EXIT             # as a Unix tool ends
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 (every failure is one line and an exit code)
         if args.debug:
             traceback.print_exc()
         message, code = failure(exc)

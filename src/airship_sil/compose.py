@@ -19,10 +19,9 @@ from airship_estimator.node import ObserverStep
 from airship_runtime.bus import LocalBus
 from airship_runtime.ros import NodeRuntime, run
 from airship_runtime.topology import RECORDER
-from airship_sim.node import SimulatorStep
-
 from airship_sil.graph import WITH_RECORDER
 from airship_sil.recorder import RecorderNode
+from airship_sim.node import SimulatorStep
 
 
 def main() -> NoReturn:

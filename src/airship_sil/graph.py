@@ -95,7 +95,8 @@ LOCK_DIRECTORY = Path(tempfile.gettempdir()) / 'airship-sil-domains'
 
 #: Set by `on_stop_signal` (Ctrl-C, SIGTERM).
 STOP_REQUESTED = threading.Event()
-_WAITING = False
+#: Set while `wait_graphs` waits on graphs.
+_WAITING = threading.Event()
 
 
 def on_stop_signal(signum: int, frame: Any) -> None:
@@ -105,7 +106,7 @@ def on_stop_signal(signum: int, frame: Any) -> None:
     signal, it raises KeyboardInterrupt at once."""
     first = not STOP_REQUESTED.is_set()
     STOP_REQUESTED.set()
-    if not (_WAITING and first):
+    if not (_WAITING.is_set() and first):
         raise KeyboardInterrupt
 
 
@@ -274,7 +275,7 @@ class Graph:
                  str(self.parameters_path)],
                 stdout=log, stderr=subprocess.STDOUT, env=self._environment_of(name),
                 start_new_session=True,          # the runner alone decides when they stop
-                preexec_fn=_die_with_parent)
+                preexec_fn=_die_with_parent)  # noqa: PLW1509 (one prctl call, before exec)
         self.processes[name] = NodeProcess(name, popen, log_path)
 
     def start(self) -> None:
@@ -559,8 +560,7 @@ def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
     """`Graph.wait` for several graphs at once (each its own domain): their wall times (s).
     `on_done` is called on each as it finishes; an error in one raises at once, naming the
     graph in its `graph` (the caller stops the others)."""
-    global _WAITING
-    _WAITING = True
+    _WAITING.set()
     try:
         for graph in graphs:
             graph._begin_wait()
@@ -586,7 +586,7 @@ def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
                 time.sleep(0.05)
         return [walls[index] for index in range(len(graphs))]
     finally:
-        _WAITING = False
+        _WAITING.clear()
 
 
 def start_graphs(graphs: list[Graph]) -> None:

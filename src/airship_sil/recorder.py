@@ -24,12 +24,12 @@ import time
 from pathlib import Path
 from typing import NoReturn
 
-from airship_msgs.codec import CodecError, message_class, stamp_ns
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import Executor
 from rclpy.node import Node
 
 from airship_msgs import contract
+from airship_msgs.codec import CodecError, message_class, stamp_ns
 from airship_runtime.bus import LocalBus, on_bus
 from airship_runtime.ros import (
     GRAPH_PARAMETERS,

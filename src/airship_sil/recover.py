@@ -79,7 +79,7 @@ def recover(bag: Path, out: Path) -> Recovery:
     (partial / f'{partial.name}.mcap').rename(partial / f'{out.name}.mcap')
     _rename_in_metadata(partial / 'metadata.yaml', partial.name, out.name)
     partial.rename(out)
-    recovery.messages = {topic: count for topic, count in writer.counts.items()}
+    recovery.messages = dict(writer.counts)
     return recovery
 
 

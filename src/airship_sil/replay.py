@@ -12,10 +12,10 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-from airship_msgs.codec import stamp_ns
 from rosbags.rosbag2 import Reader
 
 from airship_msgs import contract, convert
+from airship_msgs.codec import stamp_ns
 from airship_runtime.step import ConfigError
 
 
@@ -75,7 +75,7 @@ class ReplayStep:
             raise ConfigError('replay: parameter bag (the bag to play) is required')
         try:
             steps = recorded_steps(Path(settings['bag']))
-        except Exception as exc:                             # rosbags raises several kinds
+        except Exception as exc:  # noqa: BLE001 (rosbags raises several kinds)
             raise ConfigError(f'replay: cannot read bag {settings["bag"]}: {exc}') from None
         if not steps:
             raise ConfigError(f'replay: bag {settings["bag"]} has no /clock and odometry to play')

@@ -21,7 +21,8 @@ def project_revision() -> str:
     """`git describe` of the checkout this code runs from, or 'unknown' outside one."""
     here = Path(__file__).resolve().parent
     try:
-        result = subprocess.run(['git', 'describe', '--always', '--dirty', '--abbrev=12'],
+        describe = ['git', 'describe', '--always', '--dirty', '--abbrev=12']  # git from PATH
+        result = subprocess.run(describe,
                                 cwd=here, capture_output=True, text=True, timeout=10, check=False)
     except (OSError, subprocess.SubprocessError):
         return 'unknown'

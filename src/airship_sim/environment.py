@@ -75,7 +75,7 @@ class DrydenTurbulence:
 
     @staticmethod
     def _discrete(tf: tuple[list[float], list[float]], step_s: float) -> tuple[np.ndarray, ...]:
-        from scipy.signal import cont2discrete, tf2ss    # 2 s to import; only turbulence needs it
+        from scipy.signal import cont2discrete, tf2ss  # 2 s to import; only turbulence needs it
 
         a, b, c, d = tf2ss(*tf)
         ad, bd, cd, dd, _ = cont2discrete((a, b, c, d), step_s, method='zoh')

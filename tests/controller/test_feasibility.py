@@ -3,6 +3,7 @@ the ground speed), and the utilization against admissible actuator settings."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -57,7 +58,7 @@ def test_a_tailwind_as_fast_as_the_ground_speed_makes_the_turn_infeasible(params
 
 def test_the_turn_margin_shrinks_as_the_tailwind_grows(params: np.void) -> None:
     margins = [margin_of(params, SPEED**2 / CORNER, (wind, 0.0))[0] for wind in (0.0, 1.0, 2.0, 3.0)]
-    assert all(later < earlier for earlier, later in zip(margins, margins[1:]))
+    assert all(later < earlier for earlier, later in itertools.pairwise(margins))
     assert margins[0] > 0.0 > margins[-1]
 
 

@@ -103,7 +103,7 @@ def test_a_failed_cholesky_resets_the_covariance_and_is_counted(vehicle: Vehicle
     nu = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     observer.observe(0, eta, nu)
     observer.filter.P[0, 0] = -1.0                                # not positive definite
-    estimate = observer.observe(round(STEP * 1e9), eta + [0.01, 0, 0, 0, 0, 0], nu)
+    estimate = observer.observe(round(STEP * 1e9), eta + np.array([0.01, 0, 0, 0, 0, 0]), nu)
     assert estimate.covariance_resets == 1
     assert np.linalg.eigvalsh(observer.filter.P)[0] > 0
     np.testing.assert_allclose(estimate.eta[0], 0.01, atol=0.01)  # the mean was kept and updated

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from airship_msgs.codec import message_class, stamp_ns
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import Reader
 
 from airship_controller.trajectory import make_trajectory
 from airship_model.scenario import load_scenario
 from airship_msgs import contract
+from airship_msgs.codec import message_class, stamp_ns
 from airship_sil.bag import read_run
 from airship_sil.loop import run_scenario
 from airship_sil.runlog import SIGNALS

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rclpy
-from airship_msgs.codec import message_class
 from rclpy.executors import SingleThreadedExecutor
 
 from airship_controller.trajectory import make_trajectory
 from airship_model.scenario import load_scenario
 from airship_msgs import contract
+from airship_msgs.codec import message_class
 from airship_runtime.ros import ros_qos
 from airship_sil.bag import read_run
 from airship_sil.graph import RECORDER_CLOSE_S, Graph, GraphError
@@ -87,7 +87,7 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_flies_on(start_gr
     second = Graph(directory, parameters, first.domain_id)
     refused_from = time.monotonic()
     try:       # the runner finds the first graph's nodes, or else the start barrier its writers
-        with pytest.raises(GraphError, match=f'ROS domain {first.domain_id}: ') as error:
+        with pytest.raises(GraphError, match=f'ROS domain {first.domain_id}: ') as error:  # noqa: PT012
             second.start()
             second.wait(timeout_s=30)
     finally:

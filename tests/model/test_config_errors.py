@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import subprocess
 import sys
 from collections.abc import Callable
@@ -120,9 +121,10 @@ def test_bad_vehicle_inside_a_scenario_is_named(tmp_path: Path) -> None:
 def test_invalid_yaml_and_unknown_names_are_named(tmp_path: Path) -> None:
     broken = tmp_path / 'broken.yaml'
     broken.write_text('name: [unclosed\n')
-    with pytest.raises(ConfigError, match='broken.yaml: not valid YAML'):
+    with pytest.raises(ConfigError, match=r'broken\.yaml: not valid YAML'):
         load_scenario(broken)
-    with pytest.raises(ConfigError, match="'no_such' is neither a file nor a packaged scenario; packaged: model-change, paper"):
+    with pytest.raises(ConfigError, match=re.escape("'no_such' is neither a file nor a packaged "
+                                                    'scenario; packaged: model-change, paper')):
         load_scenario('no_such')
     with pytest.raises(ConfigError, match='must hold a mapping'):
         load_scenario(write(tmp_path, [1, 2, 3]))

@@ -208,7 +208,7 @@ def test_whole_topics_decode_in_one_call_like_single_messages() -> None:
                 np.testing.assert_array_equal(many[key][k], single[key], err_msg=key)
 
 
-@pytest.mark.parametrize('data, reason', [
+@pytest.mark.parametrize(('data', 'reason'), [
     (b'', 'shorter than the CDR encapsulation header'),
     (b'\x00\x01\x00\x00\x01', 'needs bytes'),
     (b'\x07\x07\x00\x00' + bytes(200), 'not plain CDR'),

@@ -22,7 +22,7 @@ from airship_sil.cli import main
 
 #: 4 cases of 4 s each, flown by both controllers; the two at 15 m/s cannot be trimmed, so
 #: their runs raise in the worker.
-CAMPAIGN = """\
+CAMPAIGN = '''\
 name: small
 description: four short cases
 scenario: sustained-wind
@@ -37,7 +37,7 @@ grid:
 success:
   - {metric: whole_run.horizontal_error_m.max, at_most: 3.0}
 envelope: {along: disturbances.wind.speed_m_s, per: initial_state.speed_m_s}
-"""
+'''
 #: Columns that differ from one flight of a run to the next: how long it took, and where.
 TIMING = {'wall_time_s', 'worker', f'{METRIC_PREFIX}wall_time_s',
           f'{METRIC_PREFIX}real_time_factor'}

@@ -27,7 +27,7 @@ def expectation(path: Path) -> str:
     """The `# expect:` text of a corpus file (binary files: from the name)."""
     if path.stem == 'binary':
         return 'not a text file'
-    match = re.search(rb'^# expect: (.*)$', path.read_bytes(), flags=re.M)
+    match = re.search(rb'^# expect: (.*)$', path.read_bytes(), flags=re.MULTILINE)
     assert match, f'{path}: no "# expect:" line'
     return match.group(1).decode()
 

@@ -11,9 +11,10 @@ Stamps are integer nanoseconds. Pure: no rclpy.
 from __future__ import annotations
 
 from functools import cache, cached_property
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
+
 from airship_msgs.codec import CodecError, Layout, decode_tree, encode_tree, message_class
 from airship_msgs.contract import BASE_LINK_FRAME, ODOM_FRAME, Topic
 from airship_msgs.frames import (
@@ -66,11 +67,15 @@ def _std(covariance_rows: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(covariance_rows[..., ::7], 0.0))
 
 
+#: Each array of a codec -> the path of its message field (or a pair of fields).
+FieldPaths = dict[str, str | tuple[str, str]]
+
+
 class MessageCodec:
     """Arrays <-> CDR of one message type with the frame ids of the contract."""
 
     type_name: str
-    fields: dict[str, str | tuple[str, str]]
+    fields: ClassVar[FieldPaths]
     #: `read` takes one message's values from its float64 payload (`doubles`) in one jitted
     #: call, quicker than through its fields: `carried` reads what it writes so too.
     reads_doubles = False
@@ -134,7 +139,7 @@ class MessageCodec:
             raise Rejected('wrong_frame', f'frame {frame!r}, child '
                            f'{tree.get("child_frame_id")!r}; the contract says '
                            f'{expected["header"]["frame_id"]!r}, {expected.get("child_frame_id")!r}')
-        raise Rejected('wrong_shape', f'{len(data)} bytes: not the shape of the contract\'s '
+        raise Rejected('wrong_shape', f"{len(data)} bytes: not the shape of the contract's "
                        f'{self.type_name} ({self.layout.size} bytes)')
 
     def carried(self, arrays: Arrays) -> Arrays:
@@ -162,7 +167,7 @@ class ClockCodec(MessageCodec):
     """rosgraph_msgs/Clock: the stamp alone."""
 
     type_name = 'rosgraph_msgs/msg/Clock'
-    fields: dict[str, str | tuple[str, str]] = {}
+    fields: ClassVar[FieldPaths] = {}
 
     def prototype(self) -> dict[str, Any]:
         return {}
@@ -180,7 +185,7 @@ class OdometryCodec(MessageCodec):
     diagonal blocks travel) or 12 per-axis `std`; decoded as `std`."""
 
     type_name = 'nav_msgs/msg/Odometry'
-    fields = {'position': 'pose.pose.position', 'orientation': 'pose.pose.orientation',
+    fields: ClassVar[FieldPaths] = {'position': 'pose.pose.position', 'orientation': 'pose.pose.orientation',
               'pose_covariance': 'pose.covariance', 'linear': 'twist.twist.linear',
               'angular': 'twist.twist.angular', 'twist_covariance': 'twist.covariance'}
     reads_doubles = True
@@ -220,7 +225,7 @@ class LumpedUncertaintyCodec(MessageCodec):
     FRD) and its 6x6 `covariance` (FRD) or 6 per-axis `std`; decoded as `std`."""
 
     type_name = 'airship_msgs/msg/LumpedUncertainty'
-    fields = {'wrench': 'wrench', 'covariance': 'covariance'}
+    fields: ClassVar[FieldPaths] = {'wrench': 'wrench', 'covariance': 'covariance'}
 
     @cached_property
     def _std_covariance(self) -> np.ndarray:
@@ -242,7 +247,7 @@ class WrenchCodec(MessageCodec):
     """geometry_msgs/WrenchStamped (base_link) <-> `wrench` tau (N, N m, body FRD)."""
 
     type_name = 'geometry_msgs/msg/WrenchStamped'
-    fields = {'wrench': 'wrench'}
+    fields: ClassVar[FieldPaths] = {'wrench': 'wrench'}
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         fields['wrench'][:] = body_wrench_frd_to_flu(arrays['wrench'])
@@ -256,7 +261,7 @@ class ActuatorCodec(MessageCodec):
     vehicle's own signs, no frame change."""
 
     type_name = 'airship_msgs/msg/ActuatorCommand'
-    fields = {'u': ('thrust', 'tail_thrust')}
+    fields: ClassVar[FieldPaths] = {'u': ('thrust', 'tail_thrust')}
 
     def write(self, arrays: Arrays, fields: Arrays) -> None:
         fields['u'][:] = arrays['u']
@@ -270,7 +275,7 @@ class ControllerStateCodec(MessageCodec):
     (NED/FRD convention): `sliding_surface`, `tracking_error`, `eta_d`, `saturated` (bool)."""
 
     type_name = 'airship_msgs/msg/ControllerState'
-    fields = {'sliding_surface': 'sliding_surface', 'tracking_error': 'tracking_error',
+    fields: ClassVar[FieldPaths] = {'sliding_surface': 'sliding_surface', 'tracking_error': 'tracking_error',
               'desired_pose': 'desired_pose', 'saturated': 'saturated'}
 
     def __init__(self, kind: str) -> None:
@@ -301,7 +306,7 @@ class ReferenceCodec(MessageCodec):
     odom ENU; angular rates about the ENU axes) <-> `eta`, `eta_dot`, `eta_ddot` (NED)."""
 
     type_name = 'trajectory_msgs/msg/MultiDOFJointTrajectory'
-    fields = {'translation': 'points.0.transforms.0.translation',
+    fields: ClassVar[FieldPaths] = {'translation': 'points.0.transforms.0.translation',
               'rotation': 'points.0.transforms.0.rotation',
               'velocity': 'points.0.velocities.0', 'acceleration': 'points.0.accelerations.0'}
     reads_doubles = True

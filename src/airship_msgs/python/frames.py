@@ -153,7 +153,7 @@ def quaternion_from_euler_ned(phi: float, theta: float, psi: float) -> np.ndarra
 def euler_ned_from_quaternion(quaternion_xyzw: np.ndarray) -> np.ndarray:
     """Euler angles (rad) from base_link-in-ENU quaternions; shape (..., 4) -> (..., 3)."""
     q = np.asarray(quaternion_xyzw, dtype=float)
-    return euler_ned_from_quaternions(q.reshape(-1, 4)).reshape(q.shape[:-1] + (3,))
+    return euler_ned_from_quaternions(q.reshape(-1, 4)).reshape((*q.shape[:-1], 3))
 
 
 @vectorize(['float64(float64)'], cache=True)

@@ -64,7 +64,7 @@ def fly_case(case: Case) -> dict[str, Any]:
         row['status'] = 'ok'
     except (PlantDivergedError, ObserverDivergedError) as exc:
         row |= {'status': 'diverged', 'error': _one_line(exc)}
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 (any error of one run is that run's row)
         row |= {'status': 'error', 'error': _one_line(exc)}
     row['wall_time_s'] = time.perf_counter() - started
     return row
@@ -138,7 +138,7 @@ def fly_campaign(cases: list[Case], rules: tuple[Rule, ...], store: ResultStore,
             case = futures.pop(future)
             try:
                 row = future.result()
-            except Exception as exc:                   # the worker died, or the task was lost
+            except Exception as exc:  # noqa: BLE001 (the worker died, or the task was lost)
                 row = case_row(case) | {'status': 'lost', 'error': _one_line(exc)}
             row['success'] = succeeded(row, rules)
             store.write(row)

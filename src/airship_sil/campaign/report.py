@@ -75,7 +75,7 @@ def axis_levels(campaign: Campaign, table: pa.Table, path: str) -> Levels:
     low, high = campaign.spec.samples.ranges[path]
     edges = np.linspace(low, high, SAMPLE_BINS + 1)
     return Levels(np.clip(np.digitize(values, edges) - 1, 0, SAMPLE_BINS - 1),
-                  [f'{a:.3g} to {b:.3g}' for a, b in zip(edges[:-1], edges[1:])],
+                  [f'{a:.3g} to {b:.3g}' for a, b in itertools.pairwise(edges)],
                   [float(b) for b in edges[1:]])
 
 
@@ -342,12 +342,12 @@ def write_campaign_report(campaign: Campaign, table: pa.Table, out: Path,
 def _html(campaign: Campaign, document: dict[str, Any], figures: list[Path]) -> str:
     esc = html.escape
     parts = [f'<!doctype html><meta charset="utf-8"><title>{esc(campaign.spec.name)}</title>',
-             '<style>body{font-family:sans-serif;max-width:1300px;margin:auto}'
-             'table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px}'
-             'code{font-size:85%}</style>',
+             ('<style>body{font-family:sans-serif;max-width:1300px;margin:auto}'
+              'table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px}'
+              'code{font-size:85%}</style>'),
              f'<h1>Campaign {esc(campaign.spec.name)}</h1><p>{esc(campaign.spec.description)}</p>',
-             f'<p>{document["stored"]} of {document["runs"]} runs stored; a run holds when it was '
-             f'flown to the end and {esc(" and ".join(document["success"]))}.</p>',
+             (f'<p>{document["stored"]} of {document["runs"]} runs stored; a run holds when it '
+              f'was flown to the end and {esc(" and ".join(document["success"]))}.</p>'),
              '<h2>Runs per controller</h2><table><tr><th>controller</th><th>runs</th>'
              + ''.join(f'<th>{s}</th>' for s in STATUSES) + '<th>hold</th></tr>']
     for kind, counts in document['controllers'].items():

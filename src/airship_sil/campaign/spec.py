@@ -269,8 +269,11 @@ def load_campaign(name_or_path: str | Path) -> Campaign:
     data = read_yaml(path)
     spec = validate(CampaignFile, data, str(path))
     folder = path.parent
-    resolve = (lambda name: str((folder / name).resolve())
-               if name.endswith(('.yaml', '.yml')) else name)
+
+    def resolve(name: str) -> str:
+        """A file named in the campaign file: beside it; a packaged name as it is."""
+        return str((folder / name).resolve()) if name.endswith(('.yaml', '.yml')) else name
+
     try:
         scenario_path, base = read_scenario_file(resolve(spec.scenario))
         observer = plain(load_observer_config(resolve(spec.observer_params)
@@ -318,5 +321,14 @@ def case_scenario(case: Case) -> Scenario:
     return validate(Scenario, case.scenario, f'case {case.index}')
 
 
-__all__ = ['Campaign', 'CampaignFile', 'Case', 'MAX_RUNS', 'Rule', 'case_key', 'case_scenario',
-           'load_campaign', 'set_field']
+__all__ = [
+    'MAX_RUNS',
+    'Campaign',
+    'CampaignFile',
+    'Case',
+    'Rule',
+    'case_key',
+    'case_scenario',
+    'load_campaign',
+    'set_field',
+]

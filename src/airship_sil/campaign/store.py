@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import fcntl
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -135,7 +134,7 @@ class ResultStore:
         path = self.directory / f'{row["key"]}.parquet'
         partial = self.directory / f'.{path.name}.tmp'
         pq.write_table(table, partial)
-        os.replace(partial, path)
+        partial.replace(path)
         return path
 
     def table(self, keys: set[str] | None = None, columns: list[str] | None = None) -> pa.Table:
@@ -153,4 +152,4 @@ class ResultStore:
         return table.sort_by([('case', 'ascending'), ('controller', 'ascending')])
 
 
-__all__ = ['AXIS_PREFIX', 'METRIC_PREFIX', 'ResultStore', 'STATUSES', 'flatten', 'schema']
+__all__ = ['AXIS_PREFIX', 'METRIC_PREFIX', 'STATUSES', 'ResultStore', 'flatten', 'schema']
