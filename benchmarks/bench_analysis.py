@@ -46,7 +46,8 @@ def encoded_sample(log: RunLog, steps: int) -> list[tuple[str, int, bytes]]:
     sample_bag = Path(tempfile.mkdtemp(prefix='bench-sample-')) / 'bag'
     write_run_bag(log, sample_bag, {}, steps=steps)
     with Reader(sample_bag) as reader:
-        return [(connection.topic, stamp, bytes(raw)) for connection, stamp, raw in reader.messages()]
+        return [(connection.topic, stamp, bytes(raw))
+                for connection, stamp, raw in reader.messages()]
 
 
 def write_as_recorded(messages: list[tuple[str, int, bytes]],
@@ -62,7 +63,8 @@ def write_as_recorded(messages: list[tuple[str, int, bytes]],
             next_flush = stamp + flush_ns
 
 
-def writer_cost(messages: list[tuple[str, int, bytes]], directory: Path, new: bool) -> tuple[float, int]:
+def writer_cost(messages: list[tuple[str, int, bytes]], directory: Path, new: bool
+                ) -> tuple[float, int]:
     """Seconds per message to write `messages` with the recorder's flushes, and the bag's size:
     the new writer (zstd chunks, CRCs, a chunk per 0.25 s) or rosbags' own (before)."""
     topics = {topic.resolved(): topic.type_name for topic in contract.TOPICS}

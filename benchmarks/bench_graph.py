@@ -50,9 +50,11 @@ DOMAIN_BASE = 180 + os.getpid() % 10 * 4
 def ring_steps_per_s(steps: int, composed: bool, domain_id: int, rt_priority: int) -> float:
     """Steps per second of the null ring (four processes, or one)."""
     environment = graph_environment(domain_id, rt_priority)
-    roles = ['composed'] if composed else ['observer', 'controller', 'trajectory_generator', 'simulator']
-    processes = {role: subprocess.Popen([sys.executable, str(RING), role, str(steps)], env=environment,
-                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    roles = (['composed'] if composed
+             else ['observer', 'controller', 'trajectory_generator', 'simulator'])
+    processes = {role: subprocess.Popen([sys.executable, str(RING), role, str(steps)],
+                                        env=environment, stdout=subprocess.PIPE,
+                                        stderr=subprocess.STDOUT, text=True)
                  for role in roles}
     try:
         output, _ = processes[roles[-1]].communicate(timeout=600)
@@ -169,7 +171,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument('--steps', type=int, default=5000, help='lockstep steps per measurement')
     parser.add_argument('--rounds', type=int, default=3, help='lockstep rounds (medians reported)')
-    parser.add_argument('--realtime-s', type=float, default=60.0, help='length of the real-time run')
+    parser.add_argument('--realtime-s', type=float, default=60.0,
+                        help='length of the real-time run')
     args = parser.parse_args()
     if args.steps < 1 or args.rounds < 1 or not 0.0 < args.realtime_s <= 3600.0:
         parser.error('--steps and --rounds must be at least 1, --realtime-s in (0, 3600]')
@@ -188,9 +191,11 @@ def main() -> None:
     figures['fifo_over_other'] = {name: fifo[name] / other[name] for name in fifo}
     figures['targets'] = {  # issue 8, at the runner's default
         'multi_process_over_null_ring': '>= 0.70',
-        'real_time_factor': {'graph_multi_process': '>= 2.0', 'graph_multi_process_recorded': '>= 1.5',
+        'real_time_factor': {'graph_multi_process': '>= 2.0',
+                             'graph_multi_process_recorded': '>= 1.5',
                              'graph_composed_recorded': '>= 5.0'},
-        'realtime': {'missed_deadline_fraction': '<= 0.01', 'command_latency_ms': {'p50': '<= 1', 'p99': '<= 5'}}}
+        'realtime': {'missed_deadline_fraction': '<= 0.01',
+                     'command_latency_ms': {'p50': '<= 1', 'p99': '<= 5'}}}
     write_results('graph', figures)
 
 

@@ -25,7 +25,8 @@ def odometry(steps: int) -> list[tuple[float, np.ndarray, np.ndarray]]:
     return samples
 
 
-def seconds_per_step(observer: LumpedUncertaintyObserver, samples: list, command: np.ndarray) -> float:
+def seconds_per_step(observer: LumpedUncertaintyObserver, samples: list, command: np.ndarray
+                     ) -> float:
     start = time.perf_counter()
     for t, eta, nu in samples:
         observer.observe(round(t * 1e9), eta, nu)

@@ -41,6 +41,7 @@ def expected_scheduling() -> str:
     from airship_sil.graph import RT_PRIORITY
 
     probe = f'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param({RT_PRIORITY}))'
-    child = subprocess.run([sys.executable, '-c', probe], check=False, capture_output=True, timeout=60)
+    child = subprocess.run([sys.executable, '-c', probe], check=False, capture_output=True,
+                           timeout=60)
     granted = child.returncode == 0
     return f'SCHED_FIFO {RT_PRIORITY}' if granted else 'SCHED_OTHER'

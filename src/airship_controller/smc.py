@@ -108,7 +108,8 @@ def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot
     else:
         reaching = np.tanh(ratio)
     eta_ddot_cmd = eta_ddot_d - surface_slope * e_dot - switching_gain * reaching
-    nu_dot_cmd = np.linalg.solve(jac, eta_ddot_cmd - model.mat_vec(model.kinematics_matrix_rate(eta, nu), nu))
+    jac_rate = model.kinematics_matrix_rate(eta, nu)
+    nu_dot_cmd = np.linalg.solve(jac, eta_ddot_cmd - model.mat_vec(jac_rate, nu))
     known = (model.coriolis_centrifugal(nu, params) + model.aerodynamics(nu, np.zeros(6), params)
              + model.aerostatics(eta, params))
     tau = model.mat_vec(params.M, nu_dot_cmd) - known - lumped_uncertainty
@@ -336,5 +337,5 @@ def load_controller_config(path: str | Path | None = None, **overrides: Any) -> 
     """The controller node's parameters: the packaged file, then the user's ROS parameter file
     `path` (only what it sets), then `overrides`."""
     defaults = Path(str(resources.files('airship_controller') / 'params' / 'controller.yaml'))
-    return load_ros_parameters(ControllerConfig, defaults, 'controller', Path(path) if path else None,
-                               **overrides)
+    return load_ros_parameters(ControllerConfig, defaults, 'controller',
+                               Path(path) if path else None, **overrides)

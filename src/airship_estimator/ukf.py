@@ -9,10 +9,10 @@ to P0 around the current mean and is counted, never raised.
 
 `LumpedUncertaintyUKF` subclasses filterpy's `UnscentedKalmanFilter` so that the 37 sigma points
 are built, propagated through the process model and recombined in one jitted call; filterpy
-supplies the filter state and the Merwe weights. The measurement is linear, h(x) = H x with H = [I 0], so the
-unscented transform of the sigma points gives exactly z_pred = H x and S = H P H^T + R, and the
-update is the Kalman one. The stock filter with the per-point functions of this module gives the
-same numbers to rounding (tested).
+supplies the filter state and the Merwe weights. The measurement is linear, h(x) = H x with
+H = [I 0], so the unscented transform of the sigma points gives exactly z_pred = H x and
+S = H P H^T + R, and the update is the Kalman one. The stock filter with the per-point functions
+of this module gives the same numbers to rounding (tested).
 """
 
 from __future__ import annotations
@@ -76,7 +76,8 @@ class ObserverConfig:
     process_std_rate_rad_s: SpeedStd
     process_std_force_N: LumpedProcessStd
     process_std_moment_N_m: LumpedProcessStd
-    # R when the odometry carries no covariance (position m, attitude rad, velocity m/s, rate rad/s).
+    # R when the odometry carries no covariance (position m, attitude rad, velocity m/s,
+    # rate rad/s).
     measurement_std: MeasurementStd
 
     def initial_covariance(self) -> np.ndarray:
@@ -164,7 +165,8 @@ def unscented_prediction(x: np.ndarray, covariance: np.ndarray, process_noise: n
 
 @njit(cache=True)
 def linear_update(x: np.ndarray, covariance: np.ndarray, z: np.ndarray, noise: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                             np.ndarray, np.ndarray, np.ndarray]:
     """Kalman update for z = [eta, nu] = H x, H = [I 0]; angle innovations wrapped.
     Returns (x, P, S, S^-1, K, innovation y)."""
     m = z.shape[0]
@@ -245,7 +247,8 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
             self._dt if dt is None else dt, fx_args['applied'])
         self.x_prior, self.P_prior = self.x, self.P
 
-    def prediction(self, dt: float, applied: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def prediction(self, dt: float, applied: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What `predict` over dt (s) with `applied` would make of the current x, P and Q
         (x_prior, P_prior, propagated sigma points), without changing the filter."""
         return unscented_prediction(self.x, self.P, self.Q, dt, applied, self._packed_params,
@@ -334,9 +337,9 @@ class ObserverDivergedError(RuntimeError):
 class LumpedUncertaintyObserver:
     """The observer node's core: odometry and actuator commands in, estimates out.
 
-    `observe(stamp_ns, eta, nu, std)` predicts from the previous odometry stamp with the actuators the
-    nominal lag model says were applied, then updates with the odometry. `command(u)` records the
-    command sent after that odometry; it acts from then on. `predict_ahead()`, while the node
+    `observe(stamp_ns, eta, nu, std)` predicts from the previous odometry stamp with the actuators
+    the nominal lag model says were applied, then updates with the odometry. `command(u)` records
+    the command sent after that odometry; it acts from then on. `predict_ahead()`, while the node
     waits for the next odometry, makes the prediction for the stamp it expects; `observe` uses it
     if that stamp comes, so the estimates are the same, bit for bit, whether it is called or not.
     """

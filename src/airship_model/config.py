@@ -102,10 +102,10 @@ def packaged_or_path(name_or_path: str | Path, package: str, folder: str) -> Pat
     root = resources.files(package).joinpath(folder)
     packaged = root.joinpath(f'{name_or_path}.yaml')
     if not packaged.is_file():
-        known = sorted(p.name.removesuffix('.yaml') for p in root.iterdir() if p.name.endswith('.yaml'))
-        raise ConfigError(
-            f'{name_or_path!r} is neither a file nor a packaged {folder[:-1]}; packaged: {", ".join(known)}'
-        )
+        known = sorted(p.name.removesuffix('.yaml') for p in root.iterdir()
+                       if p.name.endswith('.yaml'))
+        raise ConfigError(f'{name_or_path!r} is neither a file nor a packaged {folder[:-1]}; '
+                          f'packaged: {", ".join(known)}')
     return Path(str(packaged))
 
 
@@ -178,7 +178,8 @@ def _adapter(cls: type[T]) -> TypeAdapter[T]:
 def validate(cls: type[T], data: Any, source: str) -> T:
     """Validate `data` into `cls`, raising `ConfigError` that names the first bad field."""
     if not isinstance(data, Mapping):
-        raise ConfigError(f'{source}: the file must hold a mapping of fields, not {type(data).__name__}')
+        raise ConfigError(f'{source}: the file must hold a mapping of fields, '
+                          f'not {type(data).__name__}')
     try:
         return _adapter(cls).validate_python(data)
     except ValidationError as exc:

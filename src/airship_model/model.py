@@ -104,7 +104,8 @@ def plant_params(
         record[name] = vehicle.W if name == 'W' else getattr(vehicle, name)
     for name, factor in (aero_scale or {}).items():
         if name not in AERO_COEFFICIENTS:
-            raise KeyError(f'{name!r} is not an aerodynamic coefficient; known: {AERO_COEFFICIENTS}')
+            raise KeyError(f'{name!r} is not an aerodynamic coefficient; '
+                           f'known: {AERO_COEFFICIENTS}')
         record[name] = getattr(vehicle, name) * factor
     rg = np.asarray(vehicle.r_G if r_G is None else r_G, dtype=float)
     mass = mass_matrix(vehicle, rg)

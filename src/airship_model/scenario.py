@@ -116,7 +116,8 @@ class Waypoints:
     speed_m_s: Speed
 
 
-Trajectory = Annotated[RoundedSquare | Circle | FigureEight | Waypoints, Field(discriminator='kind')]
+Trajectory = Annotated[RoundedSquare | Circle | FigureEight | Waypoints,
+                       Field(discriminator='kind')]
 
 
 @dataclass(frozen=True, config=FILE_CONFIG)
@@ -266,8 +267,8 @@ class Scenario:
         names = [event.name for event in self.disturbances]
         for name in names:
             if names.count(name) > 1 or name == 'initial':
-                raise ValueError(f'disturbance name {name!r} is used twice or reserved; names must be '
-                                 "unique and not 'initial'")
+                raise ValueError(f'disturbance name {name!r} is used twice or reserved; names '
+                                 "must be unique and not 'initial'")
         winds = [event for event in self.disturbances if isinstance(event, Wind)]
         for event in winds:                  # the total is largest at some window's start
             overlapping = [w for w in winds if w.start_s <= event.start_s < w.end_s]
@@ -335,13 +336,14 @@ def scenario_from_data(data: Any, source: str, **overrides: Any) -> Scenario:
     if not overrides:
         scenario = as_written
     else:
-        scenario = validate(Scenario, {**data, **overrides},
-                            f'{source} with {", ".join(f"{k}={v!r}" for k, v in overrides.items())}')
+        written = ', '.join(f'{key}={value!r}' for key, value in overrides.items())
+        scenario = validate(Scenario, {**data, **overrides}, f'{source} with {written}')
     try:
         scenario.load_vehicle()
     except ConfigError as exc:
         raise ConfigError(f'{source}: vehicle: {exc}') from None
     if isinstance(scenario.trajectory, Waypoints) and not Path(scenario.trajectory.file).is_file():
-        raise ConfigError(f'{source}: trajectory.file = {scenario.trajectory.file!r} is not allowed '
-                          '(no such file; a CSV of north_m,east_m,altitude_m rows is required)')
+        raise ConfigError(f'{source}: trajectory.file = {scenario.trajectory.file!r} is not '
+                          'allowed (no such file; a CSV of north_m,east_m,altitude_m rows is '
+                          'required)')
     return scenario

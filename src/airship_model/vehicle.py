@@ -72,7 +72,8 @@ class Actuators:
         for name in ('tilt_deg', 'elevator_left_deg', 'elevator_right_deg', 'rudder_deg'):
             limit: Actuator = getattr(self, name)
             if not -90.0 <= limit.min <= limit.max <= 90.0:
-                raise ValueError(f'{name} limits [{limit.min}, {limit.max}] deg leave [-90, 90] deg')
+                raise ValueError(f'{name} limits [{limit.min}, {limit.max}] deg '
+                                 'leave [-90, 90] deg')
 
     def ordered(self) -> tuple[Actuator, ...]:
         """The actuators in the order of `ACTUATOR_NAMES`."""
@@ -140,15 +141,14 @@ class Vehicle:
 
     def __post_init__(self) -> None:
         if max(abs(c) for c in self.r_G) >= self.L / 2:
-            raise ValueError(f'r_G {list(self.r_G)} m lies outside the hull (|r_G| < L/2 = {self.L / 2})')
+            raise ValueError(f'r_G {list(self.r_G)} m lies outside the hull '
+                             f'(|r_G| < L/2 = {self.L / 2})')
         from airship_model.model import mass_matrix  # here: that module imports this one
 
         eigenvalues = np.linalg.eigvalsh(mass_matrix(self))
         if eigenvalues[0] <= 0:
-            raise ValueError(
-                f'the mass matrix M is not positive definite (smallest eigenvalue {eigenvalues[0]:.4g});'
-                ' check m, r_G, J*, a** and a_fin * l_fin_am'
-            )
+            raise ValueError(f'the mass matrix M is not positive definite (smallest eigenvalue '
+                             f'{eigenvalues[0]:.4g}); check m, r_G, J*, a** and a_fin * l_fin_am')
 
     @property
     def W(self) -> float:

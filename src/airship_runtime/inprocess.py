@@ -53,5 +53,6 @@ def run_in_process(topology: Topology, steps: dict[str, Step], on_output: Output
             if on_output is not None:
                 on_output(topic.name, stamp, arrays)
             for reader in readers[topic.name]:
-                queue.extend((reader, *ready) for ready in joiners[reader].offer(topic.name, stamp, arrays))
+                ready = joiners[reader].offer(topic.name, stamp, arrays)
+                queue.extend((reader, *inputs) for inputs in ready)
     raise RuntimeError('the in-process graph stalled: a join waits for an input no node makes')

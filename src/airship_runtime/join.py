@@ -69,8 +69,8 @@ class Joiner:
         its `previous` inputs); () when nothing of a next step has arrived, or newest wins."""
         if self.newest_wins or (self.last_stamp is None and self.spec.is_source):
             return ()
-        missing_previous = tuple(name for name in self._previous
-                                 if self.last_stamp is not None and self.last_stamp not in self._held[name])
+        missing_previous = tuple(name for name in self._previous if self.last_stamp is not None
+                                 and self.last_stamp not in self._held[name])
         if self.spec.is_source:
             return missing_previous
         if not self._pending:

@@ -60,7 +60,8 @@ def node_parameters(node: Node) -> dict[str, Any]:
         if key in ROS_PARAMETERS or key.startswith('qos_overrides.'):
             continue
         value = parameter.value
-        values[key] = tuple(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
+        listed = isinstance(value, (list, tuple)) or hasattr(value, 'tolist')
+        values[key] = tuple(value) if listed else value
     return values
 
 
@@ -351,10 +352,10 @@ class NodeRuntime(Node):
         overload = self.deadlines.overload() if self._guards_overload else None
         if overload is not None:
             instead = '' if self.bus is not None else 'composed (the default), '
-            self.failure = (f'real time at {scheduling()}: {overload}: the machine cannot keep this '
-                            'loop in real time, and a loop at real-time priority that cannot keep '
-                            'up starves what runs below it (the recorder, the runner); stopped. '
-                            f'Fly it {instead}with --rt-priority 0, or in lockstep')
+            self.failure = (f'real time at {scheduling()}: {overload}: the machine cannot keep '
+                            'this loop in real time, and a loop at real-time priority that cannot '
+                            'keep up starves what runs below it (the recorder, the runner); '
+                            f'stopped. Fly it {instead}with --rt-priority 0, or in lockstep')
             self.get_logger().error(self.failure)
             self._report(self.joiner.last_stamp or 0, force=True, level=2, message=self.failure)
             self.finished.set_result(self.steps)

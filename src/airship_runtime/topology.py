@@ -90,7 +90,8 @@ class Topology:
         the recorder included, publishes /diagnostics)."""
         if topic_name == contract.DIAGNOSTICS.name:
             return (*(spec.name for spec in self.nodes), *((RECORDER,) if self.recorded else ()))
-        return tuple(spec.name for spec in self.nodes if any(t.name == topic_name for t in spec.outputs))
+        return tuple(spec.name for spec in self.nodes
+                     if any(topic.name == topic_name for topic in spec.outputs))
 
     @property
     def source(self) -> NodeSpec | None:

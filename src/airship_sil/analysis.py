@@ -54,11 +54,13 @@ def bag_scenario(bag: Path, directory: Path) -> tuple[Scenario, Path]:
                 (directory / 'waypoints.csv').write_text(run['waypoints_csv'])
                 data['trajectory'] = {**data['trajectory'], 'file': 'waypoints.csv'}
             # As a file it must hold its events; the time flown is the bag's duration_s.
-            events_end = max((event['end_s'] for event in data.get('disturbances', [])), default=0.0)
+            events_end = max((event['end_s'] for event in data.get('disturbances', [])),
+                             default=0.0)
             data['duration_s'] = max(float(data['duration_s']), float(events_end))
             path = directory / 'scenario.yaml'
             path.write_text(f'# The scenario the bag {bag} carries; the run flew '
-                            f'{run["duration_s"]} s of it.\n' + yaml.safe_dump(data, sort_keys=False))
+                            f'{run["duration_s"]} s of it.\n'
+                            + yaml.safe_dump(data, sort_keys=False))
             return load_scenario(path, duration_s=run['duration_s'], seed=run['seed']), path
         except (ConfigError, KeyError, TypeError, AttributeError) as exc:
             raise BagError(f'{bag}: the scenario it carries cannot be loaded: {exc}') from None
@@ -69,7 +71,8 @@ def bag_scenario(bag: Path, directory: Path) -> tuple[Scenario, Path]:
         scenario = load_scenario(run['scenario_source'], duration_s=run['duration_s'],
                                  seed=run['seed'])
     except (ConfigError, KeyError, TypeError) as exc:
-        raise BagError(f'{bag}: the scenario it was recorded with cannot be loaded: {exc}') from None
+        raise BagError(f'{bag}: the scenario it was recorded with cannot be loaded: '
+                       f'{exc}') from None
     return scenario, Path(run['scenario_source'])
 
 
@@ -78,15 +81,18 @@ def write_analysis(scenario: Scenario, runs: dict[str, RunLog], out: Path,
     """metrics.json, the figures and report.html of `runs` (controller kind -> log) in `out`."""
     notes = list(notes or [])
     for kind, log in runs.items():
-        lost = {topic: count for topic, count in log.extra.get('missing_steps', {}).items() if count}
+        lost = {topic: count for topic, count in log.extra.get('missing_steps', {}).items()
+                if count}
         if lost:
-            notes.append(f'{kind}: steps missing per topic (their signals are NaN): {json.dumps(lost)}')
+            notes.append(f'{kind}: steps missing per topic (their signals are NaN): '
+                         f'{json.dumps(lost)}')
     vehicle = scenario.load_vehicle()
     metrics = metrics_document(scenario, runs, vehicle)
     out.mkdir(parents=True, exist_ok=True)
     metrics_path = write_metrics(out, metrics)
     figures = write_figures(runs, scenario, vehicle, out / 'figures')
-    return Analysis(metrics, metrics_path, write_report(metrics, figures, out, notes), figures, notes)
+    report = write_report(metrics, figures, out, notes)
+    return Analysis(metrics, metrics_path, report, figures, notes)
 
 
 def readable(bag: Path, out: Path, notes: list[str]) -> Path:

@@ -63,7 +63,8 @@ class ChunkedMcapStorage:
         self.channels: dict[int, int] = {}
 
     def add_msgtype(self, connection: Connection) -> None:
-        encoding = 'ros2msg' if connection.msgdef.format == MessageDefinitionFormat.MSG else 'ros2idl'
+        msg = connection.msgdef.format == MessageDefinitionFormat.MSG
+        encoding = 'ros2msg' if msg else 'ros2idl'
         self._schemas[connection.msgtype] = self.mcap.register_schema(
             connection.msgtype, encoding, connection.msgdef.data.encode())
 
@@ -252,7 +253,8 @@ def read_run(path: Path, observation_points: dict[str, float],
     try:
         recording = read_topics(mcap_file(path), decoders)
     except ChunkError as exc:
-        raise BagError(f'{exc} (a recorder killed mid-run? `airship-sil recover` reads it)') from None
+        raise BagError(f'{exc} (a recorder killed mid-run? `airship-sil recover` reads '
+                       'it)') from None
     except CodecError as exc:
         raise BagError(f'{path}: {exc}') from None
     except OSError as exc:
@@ -261,7 +263,8 @@ def read_run(path: Path, observation_points: dict[str, float],
         if name in names and type_name != names[name].type_name:
             raise BagError(f'{path}: {name} carries {type_name or "no schema"}, not '
                            f'{names[name].type_name} (not a bag of this graph)')
-    messages = {topic.name: recording.topics.get(topic.resolved(namespace)) for topic in contract.TOPICS}
+    messages = {topic.name: recording.topics.get(topic.resolved(namespace))
+                for topic in contract.TOPICS}
     # A step per truth message (the simulator's), or, for a real flight, per estimate of the
     # observer: time then counts from the first (the vehicle stamps by its own clock).
     base = next(((topic, messages[topic.name]) for topic in (
@@ -283,7 +286,8 @@ def read_run(path: Path, observation_points: dict[str, float],
             continue
         topic_stamps = items.stamps_ns if items is not None else np.zeros(0, np.int64)
         index = np.searchsorted(steps_ns, topic_stamps)
-        known = (index < len(steps_ns)) & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == topic_stamps)
+        known = ((index < len(steps_ns))
+                 & (steps_ns[np.minimum(index, len(steps_ns) - 1)] == topic_stamps))
         seen = np.zeros(len(steps_ns), bool)
         seen[index[known]] = True                                # a repeated stamp counts once
         missing[topic.name] = int(len(steps_ns) - np.count_nonzero(seen))
@@ -328,7 +332,8 @@ def write_run_bag(log: RunLog, path: Path, run_metadata: dict[str, Any],
     """Write the signals of an in-process run as the graph would have published them (through
     the contract's codecs), into a bag like the recorder's; `skip` leaves topics out, `steps`
     only the first steps; a chunk is closed every `flush_steps` steps."""
-    topics = [topic for topic in contract.TOPICS if topic not in skip and topic is not contract.DIAGNOSTICS]
+    topics = [topic for topic in contract.TOPICS
+              if topic not in skip and topic is not contract.DIAGNOSTICS]
     writer = BagWriter(path, {topic.resolved(): topic.type_name for topic in topics})
     by_topic: dict[str, dict[str, str]] = {}
     for signal, (topic_name, key) in SOURCES_OF_SIGNALS.items():

@@ -366,10 +366,12 @@ def _take_batch(buffer: np.ndarray, walks: list[tuple[np.ndarray, ...]],
             # messages of another (a real vehicle's other frame, say) are counted and skipped.
             sizes, counts = np.unique(chosen_lengths, return_counts=True)
             width = int(sizes[np.argmax(counts)])
-            near = np.flatnonzero((chosen_lengths <= width) & (chosen_lengths >= max(width - 3, 12)))
+            near = np.flatnonzero((chosen_lengths <= width)
+                                  & (chosen_lengths >= max(width - 3, 12)))
             if topic.rows.size < near.size * width:
                 topic.rows = np.empty(near.size * width * 5 // 4, np.uint8)
-            rows = _gather_rows(buffer, chosen_offsets[near], chosen_lengths[near], width, topic.rows)
+            rows = _gather_rows(buffer, chosen_offsets[near], chosen_lengths[near], width,
+                                topic.rows)
             fit, decoded = decoder.decode_fitting(rows)
             if not fit.all():
                 rows, near = rows[fit], near[fit]

@@ -68,7 +68,8 @@ BAG_BYTES_PER_STEP = 4096
 WORKER_BYTES = 400 * 2**20
 #: `analyse` wrote everything, but chunks of a bag failed their CRC (their messages are lost).
 DAMAGED_BAG_EXIT = 3
-REALTIME_KEYS = ('deadlines', 'missed_deadlines', 'latency_p50_ms', 'latency_p99_ms', 'latency_max_ms')
+REALTIME_KEYS = ('deadlines', 'missed_deadlines', 'latency_p50_ms', 'latency_p99_ms',
+                 'latency_max_ms')
 CONTROLLERS = {'smc': ('smc',), 'usmc': ('usmc',), 'both': ('smc', 'usmc')}
 
 
@@ -125,7 +126,8 @@ def demo(args: argparse.Namespace) -> int:
 
 def summary_table(metrics: dict) -> Table:
     """Per controller and window: horizontal error RMS / max (m); chattering and saturation."""
-    table = Table(title=f'{metrics["scenario"]}, seed {metrics["seed"]}: horizontal error RMS / max, m')
+    table = Table(title=f'{metrics["scenario"]}, seed {metrics["seed"]}: '
+                        'horizontal error RMS / max, m')
     runs = metrics['controllers']
     table.add_column('window')
     for kind in runs:
@@ -138,14 +140,16 @@ def summary_table(metrics: dict) -> Table:
             error = window['horizontal_error_m']
             cells.append(f'{error["rms"]:.2f} / {error["max"]:.2f}')
         table.add_row(name, *cells)
-    table.add_row('chattering, 1/s', *(f'{run["chattering"]:.3f}' for run in runs.values()))
-    table.add_row('saturated fraction', *(f'{run["saturated_fraction"]:.3f}' for run in runs.values()))
-    table.add_row('real-time factor', *(f'{run["real_time_factor"]:.1f}x' for run in runs.values()))
+    for label, key, form in (('chattering, 1/s', 'chattering', '{:.3f}'),
+                             ('saturated fraction', 'saturated_fraction', '{:.3f}'),
+                             ('real-time factor', 'real_time_factor', '{:.1f}x')):
+        table.add_row(label, *(form.format(run[key]) for run in runs.values()))
     realtime = [run.get('realtime') for run in runs.values()]
     if all(realtime):                                   # paced by the wall clock
         table.add_row('missed deadlines', *(_missed_deadlines(figures) for figures in realtime))
         table.add_row('latency p50 / p99, ms', *(
-            f'{figures["latency_p50_ms"]:.2f} / {figures["latency_p99_ms"]:.2f}' for figures in realtime))
+            f'{figures["latency_p50_ms"]:.2f} / {figures["latency_p99_ms"]:.2f}'
+            for figures in realtime))
     return table
 
 
@@ -420,7 +424,8 @@ def run(args: argparse.Namespace) -> int:
     analysis = write_analysis(scenario, logs, out)
     mark_run(out, 'complete')
     Console().print(summary_table(analysis.document))
-    print(f'run directory: {out} (metrics: {analysis.metrics.name}, report: {analysis.report.name})')
+    print(f'run directory: {out} (metrics: {analysis.metrics.name}, '
+          f'report: {analysis.report.name})')
     return 0
 
 
@@ -813,7 +818,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--controller-params', help='ROS parameter file of the controller')
     replay.add_argument('--observer-params', help='ROS parameter file of the observer')
     replay.set_defaults(handler=replay_bag)
-    salvage = commands.add_parser('recover', help='rescue the messages of a bag whose recorder was killed')
+    salvage = commands.add_parser('recover', help='rescue the messages of a bag whose recorder '
+                                  'was killed')
     salvage.add_argument('bag', help='bag directory (or its .mcap file)')
     salvage.add_argument('--out', help='new bag directory (default BAG-recovered)')
     salvage.set_defaults(handler=recover_bag)
@@ -880,7 +886,8 @@ def failure(exc: Exception) -> tuple[str, int]:
         return f'the run failed: {exc}', 1
     if isinstance(exc, OSError):                  # a full disk, a folder one may not write to
         where = f'{exc.filename}: ' if exc.filename else ''
-        remedy = '; free some space or give an --out on another disk' if exc.errno == errno.ENOSPC else ''
+        full = exc.errno == errno.ENOSPC
+        remedy = '; free some space or give an --out on another disk' if full else ''
         return f'{where}{exc.strerror or exc}{remedy}', 1
     if isinstance(exc, MemoryError):
         return 'out of memory (give a shorter --duration)', 1

@@ -150,9 +150,9 @@ class DomainLock:
             handle.write(f'{os.getpid()}\n')
             handle.flush()
             return cls(domain_id, handle)
-        raise GraphError(f'ROS domain {", ".join(map(str, tried[:5]))}{" ..." if len(tried) > 5 else ""}: '
-                         'in use by another airship-sil run on this machine (give another '
-                         '--domain-id)', exit_code=2)
+        named = ', '.join(map(str, tried[:5])) + (' ...' if len(tried) > 5 else '')
+        raise GraphError(f'ROS domain {named}: in use by another airship-sil run on this machine '
+                         '(give another --domain-id)', exit_code=2)
 
     def release(self) -> None:
         if not self._handle.closed:
@@ -641,7 +641,8 @@ class GraphListener:
         rclpy.init(context=self._context, domain_id=domain_id)
         self._node = rclpy.create_node(f'runner_{os.getpid()}_{id(self) % 10_000}',
                                        namespace=contract.NAMESPACE, context=self._context)
-        self._node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name, self._on_array, 10)
+        self._node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name,
+                                       self._on_array, 10)
         if clock:
             self._node.create_subscription(Clock, contract.CLOCK.name, self._on_clock,
                                            ros_qos(contract.LOCKSTEP_QOS))
@@ -665,7 +666,8 @@ class GraphListener:
 
     def graph_nodes(self) -> list[str]:
         """The nodes of a graph (the names a runner starts) on this domain, fully qualified."""
-        return sorted(f'{namespace}/{name}' for name, namespace in self._node.get_node_names_and_namespaces()
+        return sorted(f'{namespace}/{name}'
+                      for name, namespace in self._node.get_node_names_and_namespaces()
                       if namespace == contract.NAMESPACE and name in NODE_MODULES)
 
     def _on_clock(self, message: Any) -> None:

@@ -226,8 +226,10 @@ def node_scheduling(log: RunLog) -> dict[str, dict[str, str]]:
     return {'scheduling': scheduling} if scheduling else {}
 
 
-def metrics_document(scenario: Scenario, runs: dict[str, RunLog], vehicle: Vehicle) -> dict[str, Any]:
+def metrics_document(scenario: Scenario, runs: dict[str, RunLog], vehicle: Vehicle
+                     ) -> dict[str, Any]:
     """The metrics.json document: {"scenario", "seed", "controllers": {kind: RUN}}."""
     return {'scenario': scenario.name, 'seed': scenario.seed,
             'duration_s': scenario.duration_s, 'step_s': scenario.step_s,
-            'controllers': {kind: run_metrics(log, scenario, vehicle) for kind, log in runs.items()}}
+            'controllers': {kind: run_metrics(log, scenario, vehicle)
+                            for kind, log in runs.items()}}

@@ -1,11 +1,11 @@
 """The recorder node: raw CDR subscriptions to every topic of the contract into one bag.
 
 Messages are stamped with their own sim time; the bag is flushed (a zstd chunk closed) every
-`flush_period_s` of sim time (default 0.25 s: a crash of the recorder loses at most that; shorter
-chunks compress worse) and whenever the stream has paused for `idle_flush_s` (default 0.25 s, 0: never; a crash of the graph loses nothing), and
-closed properly on SIGINT/SIGTERM after the messages already delivered have been written. Lost
-messages (the middleware's message-lost events) are counted per topic and written into the
-bag's metadata.
+`flush_period_s` of sim time (default 0.25 s: a crash of the recorder loses at most that;
+shorter chunks compress worse) and whenever the stream has paused for `idle_flush_s` (default
+0.25 s, 0: never; a crash of the graph loses nothing), and closed properly on SIGINT/SIGTERM
+after the messages already delivered have been written. Lost messages (the middleware's
+message-lost events) are counted per topic and written into the bag's metadata.
 
 Parameters: `bag` (directory to create), `flush_period_s`, `idle_flush_s`, `odometry_qos`
 (sensor_data for telemetry), `run_metadata` (a JSON string kept in the bag's metadata: the

@@ -19,7 +19,8 @@ from airship_msgs.codec import stamp_ns
 from airship_runtime.step import ConfigError
 
 
-def recorded_steps(bag: Path, namespace: str = contract.NAMESPACE) -> list[tuple[int, bytes, bytes]]:
+def recorded_steps(bag: Path, namespace: str = contract.NAMESPACE
+                   ) -> list[tuple[int, bytes, bytes]]:
     """(stamp ns, /clock CDR, odom CDR) of every step of `bag` that has both, in stamp order."""
     clock, odometry = contract.CLOCK.resolved(namespace), contract.ODOM.resolved(namespace)
     by_stamp: dict[int, dict[str, bytes]] = {}

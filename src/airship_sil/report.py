@@ -191,8 +191,10 @@ def _table(metrics: dict[str, Any]) -> str:
         rows.append(f'<tr><td>{html.escape(window["name"])}</td><td>{window["start_s"]:.0f}-'
                     f'{window["end_s"]:.0f} s</td>{"".join(cells)}</tr>')
     extra = ''.join(
-        f'<tr><td>{label}</td><td></td>{"".join(f"<td>{run[key]:.3f}</td>" for run in runs.values())}</tr>'
-        for label, key in (('chattering (1/s)', 'chattering'), ('saturated fraction', 'saturated_fraction')))
+        f'<tr><td>{label}</td><td></td>'
+        f'{"".join(f"<td>{run[key]:.3f}</td>" for run in runs.values())}</tr>'
+        for label, key in (('chattering (1/s)', 'chattering'),
+                           ('saturated fraction', 'saturated_fraction')))
     return (f'<table><tr><th>window</th><th>time</th>{header}</tr>{"".join(rows)}{extra}</table>')
 
 

@@ -54,7 +54,8 @@ def claim_run_directory(directory: Path) -> None:
     try:
         (directory / 'run.json').open('x').close()
     except FileExistsError:
-        raise ConfigError(f'{directory}: another run writes into it; give a new directory') from None
+        raise ConfigError(f'{directory}: another run writes into it; '
+                          'give a new directory') from None
 
 
 def write_run_record(directory: Path, scenario: Scenario, parameters: dict[str, Any],
@@ -117,5 +118,5 @@ def write_metrics(directory: Path, metrics: dict[str, Any]) -> Path:
     return path
 
 
-__all__ = ['claim_run_directory', 'default_run_directory', 'mark_run', 'plain', 'project_revision', 'strict_json', 'write_metrics',
-           'write_run_json', 'write_run_record']
+__all__ = ['claim_run_directory', 'default_run_directory', 'mark_run', 'plain', 'project_revision',
+           'strict_json', 'write_metrics', 'write_run_json', 'write_run_record']

@@ -114,7 +114,8 @@ class Environment:
         seeds = np.random.SeedSequence(scenario.seed).spawn(1 + len(self._events))
         self.noise_rng = np.random.default_rng(seeds[0])
         self._turbulence = {
-            event.name: DrydenTurbulence(event.turbulence, scenario.step_s, np.random.default_rng(seed))
+            event.name: DrydenTurbulence(event.turbulence, scenario.step_s,
+                                         np.random.default_rng(seed))
             for event, seed in zip(self._events, seeds[1:])
             if isinstance(event, Wind) and event.turbulence is not None
         }

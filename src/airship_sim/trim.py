@@ -1,4 +1,5 @@
-"""Level-flight trim of the plant: the state and actuators that keep it in steady straight flight."""
+"""Level-flight trim of the plant: the state and actuators that keep it in steady straight
+flight."""
 
 from __future__ import annotations
 

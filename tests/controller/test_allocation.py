@@ -43,7 +43,8 @@ def test_an_unreachable_wrench_saturates_within_the_limits(vehicle: Vehicle) -> 
     solved = allocate_virtual(tau, effectiveness, np.array(controller.config.tau_weights),
                               np.array(controller.config.input_weights),
                               controller._v_min, controller._v_max)
-    assert np.all(solved >= controller._v_min - 1e-12) and np.all(solved <= controller._v_max + 1e-12)
+    assert np.all(solved >= controller._v_min - 1e-12)
+    assert np.all(solved <= controller._v_max + 1e-12)
     u = actuators_from_virtual(solved, vehicle.u_max[0])
     assert np.all(u >= vehicle.u_min - 1e-12) and np.all(u <= vehicle.u_max + 1e-12)
     assert u[0] == vehicle.u_max[0]                              # full thrust for 80 N forward

@@ -57,7 +57,8 @@ def test_a_tailwind_as_fast_as_the_ground_speed_makes_the_turn_infeasible(params
 
 
 def test_the_turn_margin_shrinks_as_the_tailwind_grows(params: np.void) -> None:
-    margins = [margin_of(params, SPEED**2 / CORNER, (wind, 0.0))[0] for wind in (0.0, 1.0, 2.0, 3.0)]
+    margins = [margin_of(params, SPEED**2 / CORNER, (wind, 0.0))[0]
+               for wind in (0.0, 1.0, 2.0, 3.0)]
     assert all(later < earlier for earlier, later in itertools.pairwise(margins))
     assert margins[0] > 0.0 > margins[-1]
 

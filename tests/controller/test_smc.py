@@ -51,7 +51,8 @@ def test_usmc_subtracts_the_estimate_from_the_wrench(vehicle: Vehicle) -> None:
     np.testing.assert_allclose(a.wrench - b.wrench, estimate, atol=1e-12)
 
 
-def test_a_side_uncertainty_turns_the_usmc_heading_reference_into_the_wind(vehicle: Vehicle) -> None:
+def test_a_side_uncertainty_turns_the_usmc_heading_reference_into_the_wind(vehicle: Vehicle
+                                                                          ) -> None:
     usmc = SlidingModeController(vehicle, load_controller_config(kind='usmc'))
     eta, nu, reference = state_and_reference(4)
     calm = SlidingModeController(vehicle, load_controller_config(kind='usmc')).command(
@@ -124,13 +125,16 @@ def vertical_wrench(controller: SlidingModeController, depth_error_m: float) -> 
 @pytest.mark.parametrize('switching', ['sign', 'sat', 'tanh'])
 def test_far_from_the_surface_every_switching_function_saturates(vehicle: Vehicle,
                                                                  switching: str) -> None:
-    controller = SlidingModeController(vehicle, load_controller_config(kind='smc', switching=switching))
-    assert vertical_wrench(controller, 20.0) == pytest.approx(vertical_wrench(controller, 40.0), rel=1e-5)
+    config = load_controller_config(kind='smc', switching=switching)
+    controller = SlidingModeController(vehicle, config)
+    assert vertical_wrench(controller, 20.0) == pytest.approx(vertical_wrench(controller, 40.0),
+                                                              rel=1e-5)
 
 
 def test_near_the_surface_sign_switches_the_full_gain_and_sat_does_not(vehicle: Vehicle) -> None:
     def jump(switching: str) -> float:
-        controller = SlidingModeController(vehicle, load_controller_config(kind='smc', switching=switching))
+        config = load_controller_config(kind='smc', switching=switching)
+        controller = SlidingModeController(vehicle, config)
         return abs(vertical_wrench(controller, 0.01) - vertical_wrench(controller, -0.01))
 
     assert jump('sign') > 50 * jump('sat')

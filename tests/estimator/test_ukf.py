@@ -22,7 +22,8 @@ from airship_sim.trim import level_flight_trim
 STEP = 0.002
 
 
-def flight_data(steps: int, seed: int = 0) -> tuple[Plant, list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]]:
+def flight_data(steps: int, seed: int = 0
+                ) -> tuple[Plant, list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]]:
     """Noisy odometry of the paper scenario flown open loop on a wavering command."""
     plant = Plant(load_scenario('paper', seed=seed, duration_s=steps * STEP))
     rng = np.random.default_rng(seed)
@@ -68,7 +69,8 @@ def test_recovers_a_constant_lumped_uncertainty_step(vehicle: Vehicle) -> None:
     for k in range(int(6.0 / STEP)):
         t = k * STEP
         measured = x[:12] + rng.normal(0.0, noise)
-        estimates.append(observer.observe(round(t * 1e9), measured[:6], measured[6:], noise).lumped_uncertainty)
+        estimate = observer.observe(round(t * 1e9), measured[:6], measured[6:], noise)
+        estimates.append(estimate.lumped_uncertainty)
         observer.command(trim.actuators)
         x[12:] = step if t >= 1.0 else 0.0
         for _ in range(4):                                       # finer truth than the observer
@@ -135,7 +137,8 @@ def test_resets_on_every_sample_end_the_run_loudly(vehicle: Vehicle) -> None:
         observer.filter.P[0, 0] = -1.0
         observer.observe(round(k * STEP * 1e9), eta, nu)
     observer.filter.P[0, 0] = -1.0
-    with pytest.raises(ObserverDivergedError, match=f'{MAX_CONSECUTIVE_RESETS} odometry samples in a row'):
+    with pytest.raises(ObserverDivergedError,
+                       match=f'{MAX_CONSECUTIVE_RESETS} odometry samples in a row'):
         observer.observe(round(2 * MAX_CONSECUTIVE_RESETS * STEP * 1e9), eta, nu)
 
 

@@ -83,7 +83,8 @@ def test_frames_and_units_follow_rep_103(messages) -> None:
     lumped = deserialize_message(run['estimate/lumped_uncertainty'][-1],
                                  message_class(contract.ESTIMATE_LUMPED_UNCERTAINTY.type_name))
     assert lumped.header.frame_id == 'base_link'
-    reference = deserialize_message(run['reference'][-1], message_class(contract.REFERENCE.type_name))
+    reference = deserialize_message(run['reference'][-1],
+                                    message_class(contract.REFERENCE.type_name))
     assert reference.header.frame_id == 'odom'
 
 
@@ -93,7 +94,8 @@ def test_tracking_and_lumped_uncertainty_estimate_within_bounds(runs) -> None:
     horizontal = np.hypot(*(log['true_eta'][:, :2] - log['reference_eta'][:, :2]).T)
     assert horizontal.max() <= 3.0                    # the USMC bound of the paper test
     settled = t > 3.0                                  # wind fully on at 2.5 s, 0.5 s to settle
-    truth, estimate = log['true_lumped_uncertainty'][settled], log['estimate_lumped_uncertainty'][settled]
+    truth = log['true_lumped_uncertainty'][settled]
+    estimate = log['estimate_lumped_uncertainty'][settled]
     peak = np.abs(truth).max(axis=0)
     assert peak[:2].max() > 5.0                       # the wind step is there to be estimated
     strong = peak >= 0.1 * peak.max()

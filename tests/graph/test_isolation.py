@@ -86,7 +86,9 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_flies_on(start_gr
         str(first.directory / 'bag'), str(directory / 'bag')))
     second = Graph(directory, parameters, first.domain_id)
     refused_from = time.monotonic()
-    try:       # the runner finds the first graph's nodes, or else the start barrier its writers
+    # The runner finds the first graph's nodes, or else the start barrier its writers: either
+    # the start or the wait refuses.
+    try:
         with pytest.raises(GraphError, match=f'ROS domain {first.domain_id}: ') as error:  # noqa: PT012
             second.start()
             second.wait(timeout_s=30)
@@ -99,7 +101,8 @@ def test_a_second_graph_on_the_domain_is_refused_and_the_first_flies_on(start_gr
     first.finish()
     scenario = load_scenario(GUST, duration_s=DURATION_S)
     alone = run_scenario(scenario, 'usmc')
-    flown = read_run(first.directory / 'bag', make_trajectory(scenario.trajectory).observation_points)
+    flown = read_run(first.directory / 'bag',
+                     make_trajectory(scenario.trajectory).observation_points)
     for name in SIGNALS:
         np.testing.assert_allclose(flown[name], alone[name], rtol=0, atol=1e-9, err_msg=name)
 

@@ -51,7 +51,8 @@ class Vehicle:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node('vehicle', namespace=contract.NAMESPACE, context=self.context)
-        self.odometry = self.node.create_publisher(Odometry, contract.ODOM.name, ros_qos(contract.SENSOR_QOS))
+        self.odometry = self.node.create_publisher(Odometry, contract.ODOM.name,
+                                                   ros_qos(contract.SENSOR_QOS))
         self.commands: list[tuple[float, ActuatorCommand]] = []
         self.diagnostics: list[tuple[float, object]] = []
         self.command_subscription = self.node.create_subscription(
@@ -93,7 +94,8 @@ class Vehicle:
         self.odometry.publish(message)
         self.stamps.append(stamp_ns(message.header.stamp))
 
-    def feed(self, seconds: float, bad: dict[float, Callable[[Odometry], None]] | None = None) -> float:
+    def feed(self, seconds: float, bad: dict[float, Callable[[Odometry], None]] | None = None
+             ) -> float:
         """Publish odometry at about 50 Hz (+-5 ms jitter) for `seconds`; `bad`: at these times
         (s into the feed) send a spoiled copy first. The wall time of the last message."""
         start = last = time.monotonic()
@@ -113,7 +115,8 @@ class Vehicle:
         return last
 
     def status(self, node: str, since: float) -> list[object]:
-        return [s for t, s in self.diagnostics if t >= since and s.name == f'{contract.NAMESPACE}/{node}']
+        name = f'{contract.NAMESPACE}/{node}'
+        return [status for t, status in self.diagnostics if t >= since and status.name == name]
 
     def close(self) -> None:
         self.executor.shutdown()

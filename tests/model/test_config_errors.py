@@ -46,34 +46,47 @@ def drop(key: str) -> Edit:
 
 
 VEHICLE_CASES = {
-    'unknown key': (put('mass_kg', 7.0), ['mass_kg', 'not a known field', 'allowed fields: name, rho']),
+    'unknown key': (put('mass_kg', 7.0), [
+        'mass_kg', 'not a known field', 'allowed fields: name, rho']),
     'missing key': (drop('m'), ['m is missing', 'required']),
     'wrong type': (put('m', 'heavy'), ["m = 'heavy'", 'valid number']),
     'bool is no number': (put('Jx', True), ['Jx = True', 'valid number']),
     'negative mass': (put('m', -7.3), ['m = -7.3', 'greater than 0']),
     'negative inertia': (put('Jy', -1.0), ['Jy = -1.0', 'greater than 0']),
     'density in g/m3': (put('rho', 1225.0), ['rho = 1225.0', 'less than or equal to 2']),
-    'mass matrix not positive definite': (put('Jxz', 9.0), ['mass matrix M is not positive definite', 'smallest eigenvalue -2.168']),
-    'u_min above u_max': (put('actuators.rudder_deg.min', 40.0), ['actuators.rudder_deg', 'min 40.0 is above max 30.0']),
-    'zero time constant': (put('actuators.thrust_N.time_constant_s', 0.0), ['time_constant_s = 0.0', 'greater than 0']),
+    'mass matrix not positive definite': (put('Jxz', 9.0), [
+        'mass matrix M is not positive definite', 'smallest eigenvalue -2.168']),
+    'u_min above u_max': (put('actuators.rudder_deg.min', 40.0), [
+        'actuators.rudder_deg', 'min 40.0 is above max 30.0']),
+    'zero time constant': (put('actuators.thrust_N.time_constant_s', 0.0), [
+        'time_constant_s = 0.0', 'greater than 0']),
     'short vector': (put('r_G', [0.0, 0.5]), ['r_G = [0.0, 0.5]', 'too few items']),
     'CG outside the hull': (put('r_G', [3.0, 0.0, 0.5]), ['r_G', 'outside the hull']),
 }
 
 SCENARIO_CASES = {
-    'event ends before it starts': (put('disturbances.0.end_s', 20.0), ['disturbances[0]', 'end_s 20.0 is not after start_s 31.0']),
-    'unknown event kind': (put('disturbances.1.kind', 'earthquake'), ['disturbances[1]', "'earthquake'", "'aerodynamic_scaling', 'cg_shift', 'wind', 'measurement_noise'"]),
+    'event ends before it starts': (put('disturbances.0.end_s', 20.0), [
+        'disturbances[0]', 'end_s 20.0 is not after start_s 31.0']),
+    'unknown event kind': (put('disturbances.1.kind', 'earthquake'), [
+        'disturbances[1]', "'earthquake'",
+        "'aerodynamic_scaling', 'cg_shift', 'wind', 'measurement_noise'"]),
     'unknown top-level key': (put('speed', 5.0), ['speed is not a known field', 'allowed fields:']),
     'missing trajectory': (drop('trajectory'), ['trajectory is missing']),
     'step too large': (put('step_s', 0.5), ['step_s = 0.5', 'less than or equal to 0.02']),
     'seed as text': (put('seed', 'zero'), ["seed = 'zero'", 'valid integer']),
-    'wind onset too short': (put('disturbances.2.ramp_s', 0.5), ['disturbances[2]', 'ramp_s 0.5 is below 2.0 s']),
-    'unknown aerodynamic coefficient': (put('disturbances.0.scale', {'CQ9': 2.0}), ["['CQ9']", 'allowed are the aerodynamic coefficients']),
-    'unknown trajectory kind': (put('trajectory.kind', 'spiral'), ['trajectory', "'spiral'", "'rounded_square'"]),
-    'corner radius too large': (put('trajectory.corner_radius_m', 60.0), ['corner_radius_m 60.0 is above side_m / 4']),
-    'ramp longer than half the window': (put('disturbances.1.ramp_s', 9.0), ['ramp_s 9.0 is more than half the window']),
+    'wind onset too short': (put('disturbances.2.ramp_s', 0.5), [
+        'disturbances[2]', 'ramp_s 0.5 is below 2.0 s']),
+    'unknown aerodynamic coefficient': (put('disturbances.0.scale', {'CQ9': 2.0}), [
+        "['CQ9']", 'allowed are the aerodynamic coefficients']),
+    'unknown trajectory kind': (put('trajectory.kind', 'spiral'), [
+        'trajectory', "'spiral'", "'rounded_square'"]),
+    'corner radius too large': (put('trajectory.corner_radius_m', 60.0), [
+        'corner_radius_m 60.0 is above side_m / 4']),
+    'ramp longer than half the window': (put('disturbances.1.ramp_s', 9.0), [
+        'ramp_s 9.0 is more than half the window']),
     'duplicate event names': (put('disturbances.1.name', 'wind'), ["'wind' is used twice"]),
-    'gust outside its wind window': (put('disturbances.2.gusts.0.start_s', 128.0), ['gust [128.0, 132.0] s leaves the window']),
+    'gust outside its wind window': (put('disturbances.2.gusts.0.start_s', 128.0), [
+        'gust [128.0, 132.0] s leaves the window']),
     'missing vehicle file': (put('vehicle', 'nowhere.yaml'), ['vehicle', 'no such file']),
 }
 

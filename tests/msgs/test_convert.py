@@ -116,14 +116,16 @@ def test_odometry_codec_round_trip_and_oracle(arrays: dict, stamp: int) -> None:
         topic_codec = convert.topic_codec(topic)
         data = topic_codec.encode(stamp, {'eta': eta, 'nu': arrays['nu'], 'std': arrays['std']})
         message = deserialize_message(data, topic_codec.message_class)
-        assert codec.stamp_ns(data) == stamp == message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
+        header_stamp = message.header.stamp
+        assert codec.stamp_ns(data) == stamp == header_stamp.sec * 10**9 + header_stamp.nanosec
         assert (message.header.frame_id, message.child_frame_id) == ('odom', 'base_link')
         assert message.pose.pose.position.z == pytest.approx(-eta[2])        # ENU: up
         assert message.twist.twist.linear.y == pytest.approx(-arrays['nu'][1])  # FLU: left
         back = topic_codec.decode(serialize_message(message))
         np.testing.assert_allclose(back['eta'], eta, rtol=1e-12, atol=1e-6)
         np.testing.assert_allclose(back['nu'], arrays['nu'])
-        np.testing.assert_allclose(back['std'], arrays['std'], rtol=1e-12, atol=1e-150)  # std**2 underflows
+        # std**2 underflows
+        np.testing.assert_allclose(back['std'], arrays['std'], rtol=1e-12, atol=1e-150)
         assert_carried_as_decoded(topic_codec, stamp, {'eta': eta, 'nu': arrays['nu'],
                                                        'std': arrays['std']})
 
@@ -136,7 +138,8 @@ def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, ki
     pose = np.concatenate([a[:3], angle])
     cases = {
         contract.ACTUATORS: {'u': a}, contract.APPLIED: {'u': b}, contract.WRENCH: {'wrench': a},
-        contract.ESTIMATE_LUMPED_UNCERTAINTY: {'lumped_uncertainty': a, 'covariance': np.outer(b, b)},
+        contract.ESTIMATE_LUMPED_UNCERTAINTY: {'lumped_uncertainty': a,
+                                               'covariance': np.outer(b, b)},
         contract.TRUTH_LUMPED_UNCERTAINTY: {'lumped_uncertainty': b, 'std': np.zeros(6)},
         contract.REFERENCE: {'eta': pose, 'eta_dot': b, 'eta_ddot': c},
         contract.CONTROLLER_STATE: {'sliding_surface': a, 'tracking_error': b,
@@ -149,7 +152,8 @@ def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, ki
         data = topic_codec.encode(stamp, arrays)
         message = deserialize_message(data, topic_codec.message_class)       # the oracle reads it
         cls = topic_codec.message_class
-        assert significant(cls, message, serialize_message(message)) == significant(cls, message, data)
+        assert (significant(cls, message, serialize_message(message))
+                == significant(cls, message, data))
         back = topic_codec.decode(serialize_message(message))
         assert codec.stamp_ns(data) == stamp
         assert_carried_as_decoded(topic_codec, stamp, arrays)
@@ -158,10 +162,12 @@ def test_every_other_contract_codec_round_trips(a, b, c, angle, flags, stamp, ki
             if key == 'std' and expected is None:
                 expected = np.sqrt(np.diag(arrays['covariance']))
             if expected is not None:
-                np.testing.assert_allclose(np.asarray(value, dtype=float), np.asarray(expected, dtype=float),
+                np.testing.assert_allclose(np.asarray(value, dtype=float),
+                                           np.asarray(expected, dtype=float),
                                            rtol=1e-12, atol=1e-9, err_msg=f'{topic.name} {key}')
     state = deserialize_message(convert.topic_codec(contract.CONTROLLER_STATE, kind).encode(
-        stamp, cases[contract.CONTROLLER_STATE]), codec.message_class(contract.CONTROLLER_STATE.type_name))
+        stamp, cases[contract.CONTROLLER_STATE]),
+        codec.message_class(contract.CONTROLLER_STATE.type_name))
     assert state.controller == kind and list(state.saturated) == flags
 
 
@@ -314,6 +320,8 @@ def test_a_zero_or_stretched_rotation_is_rejected(topic: contract.Topic) -> None
 def test_contract_names_resolve_under_the_namespace() -> None:
     assert contract.ODOM.resolved() == '/airship/odom'
     assert contract.CLOCK.resolved('/blimp2') == '/clock'
-    assert contract.ESTIMATE_LUMPED_UNCERTAINTY.resolved('/blimp2') == '/blimp2/estimate/lumped_uncertainty'
-    assert {t.name for t in contract.TOPICS if t.truth} == {'truth/odom', 'truth/lumped_uncertainty'}
+    assert (contract.ESTIMATE_LUMPED_UNCERTAINTY.resolved('/blimp2')
+            == '/blimp2/estimate/lumped_uncertainty')
+    assert ({topic.name for topic in contract.TOPICS if topic.truth}
+            == {'truth/odom', 'truth/lumped_uncertainty'})
     assert len({t.name for t in contract.TOPICS}) == len(contract.TOPICS)

@@ -36,10 +36,12 @@ def test_positions_and_body_vectors() -> None:
 def test_round_trip_of_random_poses() -> None:
     rng = np.random.default_rng(0)
     for _ in range(500):
-        eta = np.concatenate([rng.normal(0, 50, 3), rng.uniform(-1.2, 1.2, 2), rng.uniform(-math.pi, math.pi, 1)])
+        eta = np.concatenate([rng.normal(0, 50, 3), rng.uniform(-1.2, 1.2, 2),
+                              rng.uniform(-math.pi, math.pi, 1)])
         back = frames.euler_ned_from_quaternion(frames.quaternion_from_euler_ned(*eta[3:]))
         np.testing.assert_allclose(back, eta[3:], atol=1e-10)
-        np.testing.assert_allclose(frames.position_enu_to_ned(frames.position_ned_to_enu(eta[:3])), eta[:3])
+        position = frames.position_enu_to_ned(frames.position_ned_to_enu(eta[:3]))
+        np.testing.assert_allclose(position, eta[:3])
 
 
 def test_earth_velocity_is_the_same_in_both_conventions() -> None:
@@ -48,7 +50,8 @@ def test_earth_velocity_is_the_same_in_both_conventions() -> None:
         phi, theta, psi = rng.uniform(-0.8, 0.8), rng.uniform(-0.8, 0.8), rng.uniform(-3, 3)
         v_frd = rng.normal(size=3)
         v_ned = Rotation.from_euler('ZYX', [psi, theta, phi]).as_matrix() @ v_frd
-        r_enu_flu = Rotation.from_quat(frames.quaternion_from_euler_ned(phi, theta, psi)).as_matrix()
+        quaternion = frames.quaternion_from_euler_ned(phi, theta, psi)
+        r_enu_flu = Rotation.from_quat(quaternion).as_matrix()
         np.testing.assert_allclose(r_enu_flu @ frames.body_frd_to_flu(v_frd),
                                    frames.position_ned_to_enu(v_ned), atol=1e-12)
 

@@ -61,11 +61,11 @@ def test_barrier_counts_follow_from_who_reads_what() -> None:
     recorded = topology('simulator', recorded=True)
     assert SIMULATION.readers(contract.ACTUATORS) == 2                        # plant and observer
     assert recorded.readers(contract.ACTUATORS) == 3
-    assert SIMULATION.readers(contract.TRUTH_ODOM) == 0                       # the loop never reads truth
+    assert SIMULATION.readers(contract.TRUTH_ODOM) == 0            # the loop never reads truth
     assert SIMULATION.readers(contract.CLOCK) == 1
     telemetry = topology('telemetry')
     assert telemetry.source is None and telemetry.newest_wins
-    assert telemetry.writers(contract.ODOM) == 0                              # the vehicle is outside
+    assert telemetry.writers(contract.ODOM) == 0                   # the vehicle is outside
     assert all(not spec.is_source for spec in telemetry.nodes)
     assert topology('replay').source.name == 'replay'
 
@@ -76,7 +76,8 @@ LOCKSTEP_NODES = ('observer', 'controller', 'trajectory_generator')
 
 @settings(max_examples=200, deadline=None)
 @given(name=st.sampled_from(LOCKSTEP_NODES), data=st.data())
-def test_lockstep_joins_every_stamp_once_in_order_whatever_the_interleaving(name: str, data) -> None:
+def test_lockstep_joins_every_stamp_once_in_order_whatever_the_interleaving(name: str, data
+                                                                           ) -> None:
     """Each topic arrives in stamp order (one reliable writer), the topics interleaved at random:
     the node steps at every stamp, in order, on the `same` inputs of that stamp and the
     `previous` inputs of the stamp before (none at the first)."""

@@ -30,6 +30,11 @@ def good_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_bag(tmp_path_factory.mktemp('bags') / 'good')
 
 
+def analysed_steps(out: Path) -> int:
+    """The USMC's steps in the metrics.json that `analyse` wrote into `out`."""
+    return json.loads((out / 'metrics.json').read_text())['controllers']['usmc']['steps']
+
+
 def analyse(capsys: pytest.CaptureFixture[str], bag: Path, out: Path) -> tuple[int, str, str]:
     code = main(['analyse', str(bag), '--out', str(out)])
     captured = capsys.readouterr()
@@ -40,10 +45,11 @@ def analyse(capsys: pytest.CaptureFixture[str], bag: Path, out: Path) -> tuple[i
 def test_a_good_bag_is_analysed(good_bag: Path, tmp_path: Path, capsys) -> None:
     code, out, _ = analyse(capsys, good_bag, tmp_path / 'a')
     assert code == 0 and 'note:' not in out
-    assert json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']['steps'] == 200
+    assert analysed_steps(tmp_path / 'a') == 200
 
 
-def test_truncated_bag_is_recovered_and_says_how_much_was_lost(good_bag: Path, tmp_path: Path, capsys) -> None:
+def test_truncated_bag_is_recovered_and_says_how_much_was_lost(good_bag: Path, tmp_path: Path,
+                                                               capsys) -> None:
     bag = tmp_path / 'truncated'
     bag.mkdir()
     data = next(good_bag.glob('*.mcap')).read_bytes()
@@ -52,7 +58,7 @@ def test_truncated_bag_is_recovered_and_says_how_much_was_lost(good_bag: Path, t
     code, out, _ = analyse(capsys, bag, tmp_path / 'a')
     assert code == 0
     assert 'no metadata.yaml' in out and 'recovered' in out
-    steps = json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']['steps']
+    steps = analysed_steps(tmp_path / 'a')
     assert 50 < steps < 200 and f'{steps} of 200 steps' in out
 
 
@@ -88,7 +94,8 @@ def test_flipped_bytes_in_one_chunk_are_reported_and_the_rest_analysed(
     assert metrics['whole_run']['horizontal_error_m']['max'] is not None
 
 
-def test_a_closed_bag_cut_short_is_recovered_by_analyse(good_bag: Path, tmp_path: Path, capsys) -> None:
+def test_a_closed_bag_cut_short_is_recovered_by_analyse(good_bag: Path, tmp_path: Path,
+                                                        capsys) -> None:
     bag = tmp_path / 'cut'
     shutil.copytree(good_bag, bag)
     mcap = next(bag.glob('*.mcap'))
@@ -96,7 +103,7 @@ def test_a_closed_bag_cut_short_is_recovered_by_analyse(good_bag: Path, tmp_path
     mcap.write_bytes(data[: len(data) * 2 // 3])           # metadata.yaml still there
     code, out, _ = analyse(capsys, bag, tmp_path / 'a')
     assert code == 0 and 'cut short' in out and 'recovered' in out
-    steps = json.loads((tmp_path / 'a' / 'metrics.json').read_text())['controllers']['usmc']['steps']
+    steps = analysed_steps(tmp_path / 'a')
     assert 50 < steps < 200
 
 

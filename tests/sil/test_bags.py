@@ -49,7 +49,8 @@ def test_chunks_are_zstd_with_crcs(flown) -> None:
     bag, _ = flown
     with mcap_file(bag).open('rb') as stream:
         summary = make_reader(stream).get_summary()
-    assert summary.chunk_indexes and {chunk.compression for chunk in summary.chunk_indexes} == {'zstd'}
+    assert summary.chunk_indexes
+    assert {chunk.compression for chunk in summary.chunk_indexes} == {'zstd'}
     assert all(chunk.compressed_size < chunk.uncompressed_size for chunk in summary.chunk_indexes)
     data = mcap_file(bag).read_bytes()
     for chunk in summary.chunk_indexes:                 # the uncompressed CRC of each chunk
@@ -123,7 +124,8 @@ def test_a_third_party_reader_decodes_every_topic(flown) -> None:
         for _, channel, message, decoded in make_reader(
                 stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             seen[channel.topic] = seen.get(channel.topic, 0) + 1
-            stamp = decoded.clock if channel.topic == contract.CLOCK.resolved() else decoded.header.stamp
+            clock = channel.topic == contract.CLOCK.resolved()
+            stamp = decoded.clock if clock else decoded.header.stamp
             assert stamp.sec * 1_000_000_000 + stamp.nanosec == message.log_time
     steps = round(DURATION_S / 0.002)
     assert seen == {topic.resolved(): steps for topic in contract.TOPICS

@@ -37,8 +37,8 @@ def airship_sil(*args: str, timeout_s: float) -> subprocess.CompletedProcess[str
 
 def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> None:
     out = tmp_path / 'run'
-    result = airship_sil('run', '--in-process', '--duration', '32', '--seed', '3', '--out', str(out),
-                         '--quiet', timeout_s=600)
+    result = airship_sil('run', '--in-process', '--duration', '32', '--seed', '3',
+                         '--out', str(out), '--quiet', timeout_s=600)
     assert result.returncode == 0, result.stderr
     metrics = json.loads((out / 'metrics.json').read_text())
     assert metrics['scenario'] == 'paper' and metrics['seed'] == 3
@@ -71,9 +71,9 @@ def test_run_in_process_writes_metrics_parameters_and_logs(tmp_path: Path) -> No
 def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path, domain_ids,
                                                                  expected_scheduling: str) -> None:
     out = tmp_path / 'graph'
-    result = airship_sil('run', '--multi-process', '--controller', 'smc', '--duration', '1', '--out', str(out),
-                         '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
-                         timeout_s=400)
+    result = airship_sil('run', '--multi-process', '--controller', 'smc', '--duration', '1',
+                         '--out', str(out), '--quiet', '--domain-id', str(domain_ids()),
+                         '--timeout', '300', timeout_s=400)
     assert result.returncode == 0, result.stderr
     run = read_strict_json(out / 'metrics.json')['controllers']['smc']
     assert run['steps'] == 500
@@ -85,7 +85,8 @@ def test_run_flies_the_node_graph_and_reads_metrics_from_its_bag(tmp_path: Path,
     assert {path.stem for path in (out / 'smc' / 'logs').glob('*.log')} == {
         'recorder', 'observer', 'controller', 'trajectory_generator', 'simulator'}
     assert run['scheduling'] == dict.fromkeys(
-        ('controller', 'observer', 'recorder', 'simulator', 'trajectory_generator'), expected_scheduling)
+        ('controller', 'observer', 'recorder', 'simulator', 'trajectory_generator'),
+        expected_scheduling)
     assert ('without real-time priority' in result.stderr) == (expected_scheduling == 'SCHED_OTHER')
 
     report = (out / 'report.html').read_text()
@@ -132,7 +133,8 @@ def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path
     metrics = read_strict_json(out / 'metrics.json')['controllers']
     for kind in ('smc', 'usmc'):                   # as each flies alone: the in-process loop's
         in_process = strict_json(metrics_document(
-            scenario, {kind: run_scenario(scenario, kind)}, scenario.load_vehicle()))['controllers'][kind]
+            scenario, {kind: run_scenario(scenario, kind)}, scenario.load_vehicle())
+        )['controllers'][kind]
         assert metrics[kind]['steps'] == 4000
         for key in ('whole_run', 'chattering', 'windows'):
             assert _close(metrics[kind][key], in_process[key]), (kind, key)
@@ -141,9 +143,9 @@ def test_both_controllers_fly_at_once_each_graph_on_a_domain_of_its_own(tmp_path
 def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_clock_above_the_loop(
         tmp_path: Path, domain_ids, expected_scheduling: str) -> None:
     out = tmp_path / 'realtime'
-    result = airship_sil('run', '--multi-process', '--realtime', '--controller', 'usmc', '--duration', '2', '--out',
-                         str(out), '--quiet', '--domain-id', str(domain_ids()), '--timeout', '300',
-                         timeout_s=400)
+    result = airship_sil('run', '--multi-process', '--realtime', '--controller', 'usmc',
+                         '--duration', '2', '--out', str(out), '--quiet',
+                         '--domain-id', str(domain_ids()), '--timeout', '300', timeout_s=400)
     assert result.returncode == 0, result.stderr
     run = read_strict_json(out / 'metrics.json')['controllers']['usmc']
     realtime, steps = run['realtime'], run['steps']
@@ -153,7 +155,8 @@ def test_a_real_time_run_reports_its_deadlines_and_latency_with_the_clock_above_
     assert realtime['deadlines'] - steps <= realtime['missed_deadlines'] <= realtime['deadlines']
     # the summary says them too
     assert f'{realtime["missed_deadlines"]:.0f} of {realtime["deadlines"]:.0f} (' in result.stdout
-    assert 0.0 < realtime['latency_p50_ms'] <= realtime['latency_p99_ms'] <= realtime['latency_max_ms']
+    assert (0.0 < realtime['latency_p50_ms'] <= realtime['latency_p99_ms']
+            <= realtime['latency_max_ms'])
     with Reader(out / 'usmc' / 'bag') as reader:
         stamps = {topic: [] for topic in ('/clock', '/airship/odom', '/airship/control/actuators')}
         for connection, stamp, _ in reader.messages():
@@ -201,7 +204,8 @@ def test_output_to_a_reader_that_left_ends_the_command_quietly_as_a_unix_tool() 
         if unbuffered:
             environment['PYTHONUNBUFFERED'] = unbuffered
         other = subprocess.PIPE
-        result = subprocess.run([*command, *args], stdout=write_end if stream == 'stdout' else other,
+        result = subprocess.run([*command, *args],
+                                stdout=write_end if stream == 'stdout' else other,
                                 stderr=write_end if stream == 'stderr' else other, text=True,
                                 env=environment, timeout=120, check=False)
         os.close(write_end)
@@ -228,7 +232,8 @@ def test_a_short_run_writes_strict_json_with_null_and_the_reason(tmp_path: Path)
     assert initial['lumped_uncertainty_rmse'] == [None] * 6
     assert 'settle' in initial['note']
     assert 'controllers.usmc.windows.0.lumped_uncertainty_rmse.0' in metrics['not_computed']
-    assert math.isfinite(run['chattering']) and math.isfinite(run['whole_run']['horizontal_error_m']['max'])
+    assert math.isfinite(run['chattering'])
+    assert math.isfinite(run['whole_run']['horizontal_error_m']['max'])
 
 
 def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
@@ -237,14 +242,15 @@ def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
 
     out, domain_id = tmp_path / 'interrupted', domain_ids()
     process = subprocess.Popen(
-        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'usmc', '--duration', '600',
-         '--out', str(out), '--quiet', '--domain-id', str(domain_id)],
+        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'usmc',
+         '--duration', '600', '--out', str(out), '--quiet', '--domain-id', str(domain_id)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     listener = GraphListener(domain_id)
     try:
         deadline = time.monotonic() + 120
         while float(listener.status('simulator').get('sim_time_s', -1)) < 2.0:
-            assert time.monotonic() < deadline and process.poll() is None, 'the run did not get going'
+            assert time.monotonic() < deadline, 'the run did not get going'
+            assert process.poll() is None, process.communicate()[1]
             listener.poll(timeout_s=0.05, callbacks=50)
         process.send_signal(signal.SIGINT)
         interrupted = time.monotonic()
@@ -304,7 +310,8 @@ def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
         deadline = time.monotonic() + 120
         bags = [out / kind / 'bag' / 'bag.mcap' for kind in ('smc', 'usmc')]
         while not all(bag.exists() and bag.stat().st_size > 300_000 for bag in bags):
-            assert time.monotonic() < deadline and process.poll() is None, 'the run did not get going'
+            assert time.monotonic() < deadline, 'the run did not get going'
+            assert process.poll() is None, process.communicate()[1]
             time.sleep(0.1)
         written = {kind: bag.stat().st_size for kind, bag in zip(('smc', 'usmc'), bags)}
         os.kill(_process_with_argument(str(out / 'smc' / 'ros_parameters.yaml')), signal.SIGKILL)
@@ -359,8 +366,9 @@ def test_start_timeout_stops_a_graph_whose_sim_time_has_not_moved_in_one_line(
                          '--quiet', '--domain-id', str(domain_ids()), timeout_s=120)
     assert result.returncode == 1, result.stderr
     assert 'Traceback' not in result.stderr and result.stderr.count('\n') == 1
-    assert result.stderr.startswith('airship-sil: error: SMC: the graph did not get going: sim '
-                                    'time stood still for 0.5 s before its first steps; '), result.stderr
+    said = result.stderr
+    assert said.startswith('airship-sil: error: SMC: the graph did not get going: sim time stood '
+                           'still for 0.5 s before its first steps; '), said
     assert json.loads((out / 'run.json').read_text())['status'].startswith('failed: SMC: the graph')
     running = [entry for entry in Path('/proc').iterdir() if entry.name.isdigit()
                and str(out / 'smc' / 'ros_parameters.yaml') in _command_line(entry)]

@@ -48,7 +48,8 @@ def corpus(kind: str) -> list[Path]:
 
 
 def test_the_corpus_has_at_least_40_files() -> None:
-    assert sum(len(corpus(kind)) for kind in ('scenarios', 'vehicles', 'observer', 'controller')) >= 40
+    kinds = ('scenarios', 'vehicles', 'observer', 'controller')
+    assert sum(len(corpus(kind)) for kind in kinds) >= 40
 
 
 @pytest.mark.parametrize('path', corpus('scenarios'), ids=lambda p: p.stem)

@@ -14,7 +14,8 @@ CASES = {
     'figure eight in turbulent wind from the east': {
         'trajectory': {'kind': 'figure_eight', 'center_ned_m': [0.0, 0.0], 'radius_m': 30.0,
                        'altitude_m': 40.0, 'speed_m_s': 4.0, 'heading_deg': 0.0},
-        'initial_state': {'position_ned_m': [0.0, 0.0, -40.0], 'heading_deg': 45.0, 'speed_m_s': 4.0},
+        'initial_state': {'position_ned_m': [0.0, 0.0, -40.0], 'heading_deg': 45.0,
+                          'speed_m_s': 4.0},
         'disturbances': [{'name': 'easterly', 'kind': 'wind', 'start_s': 10.0, 'end_s': 60.0,
                           'ramp_s': 4.0, 'speed_m_s': 1.2, 'from_deg': 90.0,
                           'turbulence': {'intensity_m_s': 0.2, 'length_scale_m': 30.0}}],
@@ -22,7 +23,8 @@ CASES = {
     'circle with heavier drag and a southerly gust': {
         'trajectory': {'kind': 'circle', 'center_ned_m': [-40.0, 0.0], 'radius_m': 40.0,
                        'altitude_m': 30.0, 'speed_m_s': 5.0, 'turn': 'left'},
-        'initial_state': {'position_ned_m': [0.0, 0.0, -30.0], 'heading_deg': -90.0, 'speed_m_s': 5.0},
+        'initial_state': {'position_ned_m': [0.0, 0.0, -30.0], 'heading_deg': -90.0,
+                          'speed_m_s': 5.0},
         'disturbances': [
             {'name': 'drag', 'kind': 'aerodynamic_scaling', 'start_s': 5.0, 'end_s': 60.0,
              'ramp_s': 2.0, 'scale': {'CX1': 2.0, 'CN2': 0.8}},

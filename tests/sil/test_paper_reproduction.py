@@ -26,7 +26,8 @@ def _fly_paper(kind: str) -> RunLog:
 def paper() -> dict[str, Any]:
     """Both controllers over the whole paper scenario in process, one a core (each run is
     deterministic and alone in its process, so the figures are those of a serial run)."""
-    with ProcessPoolExecutor(len(CONTROLLERS), mp_context=multiprocessing.get_context('spawn')) as pool:
+    spawn = multiprocessing.get_context('spawn')
+    with ProcessPoolExecutor(len(CONTROLLERS), mp_context=spawn) as pool:
         runs = dict(zip(CONTROLLERS, pool.map(_fly_paper, CONTROLLERS)))
     scenario = load_scenario('paper')
     return metrics_document(scenario, runs, scenario.load_vehicle())
@@ -40,7 +41,8 @@ def rms(metrics: dict[str, Any], controller: str, name: str) -> float:
     return window(metrics, controller, name)['horizontal_error_m']['rms']
 
 
-def test_before_the_disturbances_smc_and_usmc_agree_within_10_percent(paper: dict[str, Any]) -> None:
+def test_before_the_disturbances_smc_and_usmc_agree_within_10_percent(paper: dict[str, Any]
+                                                                     ) -> None:
     smc, usmc = rms(paper, 'smc', 'initial'), rms(paper, 'usmc', 'initial')
     assert abs(usmc - smc) <= 0.10 * smc
 
@@ -75,6 +77,7 @@ def test_usmc_chatters_no_more_than_smc(paper: dict[str, Any]) -> None:
 def test_metrics_name_the_windows_of_the_scenario(paper: dict[str, Any]) -> None:
     assert paper['scenario'] == 'paper' and paper['seed'] == 0
     for run in paper['controllers'].values():
-        assert [w['name'] for w in run['windows']] == ['initial', 'aerodynamic_change', 'cg_shift', 'wind']
+        assert ([window['name'] for window in run['windows']]
+                == ['initial', 'aerodynamic_change', 'cg_shift', 'wind'])
         assert run['steps'] == 100_000
         assert set(run['observation_points']) == {'start', 'turn_1', 'turn_2', 'turn_3'}

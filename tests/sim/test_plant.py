@@ -11,7 +11,8 @@ from airship_sim.plant import Plant
 
 
 def test_raised_cosine_window_rises_holds_and_falls() -> None:
-    values = [raised_cosine_window(t, 10.0, 20.0, 2.0) for t in (9.0, 10.0, 11.0, 12.0, 15.0, 19.0, 21.0)]
+    values = [raised_cosine_window(t, 10.0, 20.0, 2.0)
+              for t in (9.0, 10.0, 11.0, 12.0, 15.0, 19.0, 21.0)]
     assert values == pytest.approx([0.0, 0.0, 0.5, 1.0, 1.0, 0.5, 0.0])
 
 
@@ -93,7 +94,8 @@ def test_a_sample_made_step_by_step_equals_a_fresh_one_and_steady_windows_share_
     what an environment that has seen no earlier step gives."""
     window = {'start_s': 1.0, 'end_s': 6.0, 'ramp_s': 1.0}
     scenario = load_scenario('paper', duration_s=11.0, disturbances=[
-        {'name': 'aero', 'kind': 'aerodynamic_scaling', **window, 'scale': {'CX1': 2.0, 'CN1': 1.3}},
+        {'name': 'aero', 'kind': 'aerodynamic_scaling', **window,
+         'scale': {'CX1': 2.0, 'CN1': 1.3}},
         {'name': 'cg', 'kind': 'cg_shift', 'start_s': 3.0, 'end_s': 9.0, 'ramp_s': 1.0,
          'delta_r_G_m': [0.05, 0.0, -0.02]},
         {'name': 'wind', 'kind': 'wind', 'start_s': 2.0, 'end_s': 8.0, 'ramp_s': 2.0,

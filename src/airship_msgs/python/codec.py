@@ -346,7 +346,8 @@ class Layout:
         self.size = len(self.template)
         #: As serialised, and as received (the wire pads the length to a multiple of 4).
         self._sizes = (self.size, self.size + (-self.size % 4))
-        self._constants = [(slice(a, b), self.template[a:b]) for a, b in ((0, 2), *writer.constants)]
+        self._constants = [(slice(a, b), self.template[a:b])
+                           for a, b in ((0, 2), *writer.constants)]
         # `fits` takes them all at once: one slice gives its bytes, more a tuple of them.
         self._constant_bytes = operator.itemgetter(*(part for part, _ in self._constants))
         expected = tuple(value for _, value in self._constants)
@@ -498,7 +499,9 @@ class Layout:
 
     def _dtype_of(self, itemsize: int) -> np.dtype:
         """The record dtype for messages of `itemsize` bytes (as serialised, or padded)."""
-        return self.dtype if itemsize == self.size else np.dtype({**self._spec, 'itemsize': itemsize})
+        if itemsize == self.size:
+            return self.dtype
+        return np.dtype({**self._spec, 'itemsize': itemsize})
 
     def pack(self, stamp_ns: int) -> bytes:
         """CDR bytes of the buffer behind `views`, stamped `stamp_ns` (ns)."""

@@ -1,7 +1,7 @@
 """The graph's interface contract: namespace, topics, their types and QoS, frame ids.
 
-Every node and the recorder take names and QoS from here (pure data: no rclpy). Topic names are relative to the
-vehicle namespace (`/airship` by default) unless they start with '/'.
+Every node and the recorder take names and QoS from here (pure data: no rclpy). Topic names
+are relative to the vehicle namespace (`/airship` by default) unless they start with '/'.
 """
 
 from __future__ import annotations
@@ -73,11 +73,16 @@ class Topic:
 
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'sim time, one message per step')
 ODOM = Topic('odom', 'nav_msgs/msg/Odometry',
-             'measured pose in odom (ENU), twist in base_link (FLU); covariance from the noise model')
-ESTIMATE_ODOM = Topic('estimate/odom', 'nav_msgs/msg/Odometry', "the UKF's state estimate, covariance from P")
-ESTIMATE_LUMPED_UNCERTAINTY = Topic('estimate/lumped_uncertainty', 'airship_msgs/msg/LumpedUncertainty',
-                                    'estimated lumped uncertainty, base_link (N, N m), 6x6 covariance')
-TRUTH_ODOM = Topic('truth/odom', 'nav_msgs/msg/Odometry', 'noise-free state (analysis only)', truth=True)
+             'measured pose in odom (ENU), twist in base_link (FLU); covariance from the noise '
+             'model')
+ESTIMATE_ODOM = Topic('estimate/odom', 'nav_msgs/msg/Odometry',
+                      "the UKF's state estimate, covariance from P")
+ESTIMATE_LUMPED_UNCERTAINTY = Topic('estimate/lumped_uncertainty',
+                                    'airship_msgs/msg/LumpedUncertainty',
+                                    'estimated lumped uncertainty, base_link (N, N m), 6x6 '
+                                    'covariance')
+TRUTH_ODOM = Topic('truth/odom', 'nav_msgs/msg/Odometry', 'noise-free state (analysis only)',
+                   truth=True)
 TRUTH_LUMPED_UNCERTAINTY = Topic('truth/lumped_uncertainty', 'airship_msgs/msg/LumpedUncertainty',
                                  'what the nominal model misses (analysis only)', truth=True)
 REFERENCE = Topic('reference', 'trajectory_msgs/msg/MultiDOFJointTrajectory',
@@ -87,7 +92,8 @@ ACTUATORS = Topic('control/actuators', 'airship_msgs/msg/ActuatorCommand',
 WRENCH = Topic('control/wrench', 'geometry_msgs/msg/WrenchStamped',
                'the generalized force the controller asked for, base_link')
 CONTROLLER_STATE = Topic('control/state', 'airship_msgs/msg/ControllerState',
-                         'sliding surface, tracking error, desired pose, saturation, controller kind')
+                         'sliding surface, tracking error, desired pose, saturation, controller '
+                         'kind')
 APPLIED = Topic('actuators/applied', 'airship_msgs/msg/ActuatorCommand',
                 'what the plant applied after limits and lags')
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'per node, about 1 Hz')

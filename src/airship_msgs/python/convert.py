@@ -134,11 +134,12 @@ class MessageCodec:
         tree = decode_tree(self.message_class, data)            # raises for undecodable bytes
         expected = self.prototype()
         frame = tree.get('header', {}).get('frame_id')
-        if frame != expected['header']['frame_id'] or tree.get('child_frame_id', '') != expected.get(
-                'child_frame_id', ''):
+        child, expected_child = tree.get('child_frame_id', ''), expected.get('child_frame_id', '')
+        if frame != expected['header']['frame_id'] or child != expected_child:
             raise Rejected('wrong_frame', f'frame {frame!r}, child '
                            f'{tree.get("child_frame_id")!r}; the contract says '
-                           f'{expected["header"]["frame_id"]!r}, {expected.get("child_frame_id")!r}')
+                           f'{expected["header"]["frame_id"]!r}, '
+                           f'{expected.get("child_frame_id")!r}')
         raise Rejected('wrong_shape', f"{len(data)} bytes: not the shape of the contract's "
                        f'{self.type_name} ({self.layout.size} bytes)')
 
@@ -185,9 +186,10 @@ class OdometryCodec(MessageCodec):
     diagonal blocks travel) or 12 per-axis `std`; decoded as `std`."""
 
     type_name = 'nav_msgs/msg/Odometry'
-    fields: ClassVar[FieldPaths] = {'position': 'pose.pose.position', 'orientation': 'pose.pose.orientation',
-              'pose_covariance': 'pose.covariance', 'linear': 'twist.twist.linear',
-              'angular': 'twist.twist.angular', 'twist_covariance': 'twist.covariance'}
+    fields: ClassVar[FieldPaths] = {
+        'position': 'pose.pose.position', 'orientation': 'pose.pose.orientation',
+        'pose_covariance': 'pose.covariance', 'linear': 'twist.twist.linear',
+        'angular': 'twist.twist.angular', 'twist_covariance': 'twist.covariance'}
     reads_doubles = True
 
     def prototype(self) -> dict[str, Any]:
@@ -207,11 +209,13 @@ class OdometryCodec(MessageCodec):
 
     def from_fields(self, fields: Any) -> Arrays:
         single = np.ndim(fields['position']) == 1
-        eta, nu, std = odometry_from_rows(*(fields[name][None] if single else fields[name] for name in
-                                            ('position', 'orientation', 'linear', 'angular',
-                                             'pose_covariance', 'twist_covariance')))
-        return {'eta': eta[0], 'nu': nu[0], 'std': std[0]} if single else {'eta': eta, 'nu': nu,
-                                                                            'std': std}
+        names = ('position', 'orientation', 'linear', 'angular', 'pose_covariance',
+                 'twist_covariance')
+        eta, nu, std = odometry_from_rows(*(fields[name][None] if single else fields[name]
+                                            for name in names))
+        if single:
+            return {'eta': eta[0], 'nu': nu[0], 'std': std[0]}
+        return {'eta': eta, 'nu': nu, 'std': std}
 
     def read(self, data: bytes | memoryview, doubles: np.ndarray) -> Arrays:
         """As MessageCodec.read; Rejected for a rotation no filter may fuse."""
@@ -275,8 +279,9 @@ class ControllerStateCodec(MessageCodec):
     (NED/FRD convention): `sliding_surface`, `tracking_error`, `eta_d`, `saturated` (bool)."""
 
     type_name = 'airship_msgs/msg/ControllerState'
-    fields: ClassVar[FieldPaths] = {'sliding_surface': 'sliding_surface', 'tracking_error': 'tracking_error',
-              'desired_pose': 'desired_pose', 'saturated': 'saturated'}
+    fields: ClassVar[FieldPaths] = {
+        'sliding_surface': 'sliding_surface', 'tracking_error': 'tracking_error',
+        'desired_pose': 'desired_pose', 'saturated': 'saturated'}
 
     def __init__(self, kind: str) -> None:
         self.kind = kind
@@ -325,8 +330,10 @@ class ReferenceCodec(MessageCodec):
     def from_fields(self, fields: Any) -> Arrays:
         names = ('translation', 'rotation', 'velocity', 'acceleration')
         single = np.ndim(fields['translation']) == 1
-        rows = reference_from_rows(*(fields[name][None] if single else fields[name] for name in names))
-        return dict(zip(('eta', 'eta_dot', 'eta_ddot'), (row[0] for row in rows) if single else rows))
+        rows = reference_from_rows(*(fields[name][None] if single else fields[name]
+                                     for name in names))
+        return dict(zip(('eta', 'eta_dot', 'eta_ddot'),
+                        (row[0] for row in rows) if single else rows))
 
     def read(self, data: bytes | memoryview, doubles: np.ndarray) -> Arrays:
         """As MessageCodec.read; Rejected for a rotation no controller may track."""
