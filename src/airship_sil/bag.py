@@ -199,6 +199,9 @@ def bag_metadata(path: Path) -> dict[str, Any]:
 def bag_mcap_files(path: Path) -> list[Path]:
     """The .mcap files of the bag directory `path`; BagError when it is no bag."""
     path = Path(path)
+    if path.is_file():
+        hint = f' (give the folder that holds it, {path.parent})' if path.suffix == '.mcap' else ''
+        raise BagError(f'{path}: a file, not a bag directory{hint}')
     if not path.is_dir():
         raise BagError(f'{path}: no such bag directory')
     files = sorted(path.glob('*.mcap'))

@@ -151,10 +151,15 @@ def test_a_full_disk_is_one_line_that_says_what_to_do() -> None:
     assert message == 'No space left on device; free some space or give an --out on another disk'
 
 
-@pytest.mark.parametrize('what', ['missing', 'no_mcap', 'never_closed', 'no_controller'])
+@pytest.mark.parametrize('what', ['missing', 'mcap_file', 'no_mcap', 'never_closed',
+                                  'no_controller'])
 def test_replay_of_what_is_not_a_closed_bag_is_one_line(what: str, tmp_path: Path, capsys) -> None:
     bag = tmp_path / 'bag'
-    if what != 'missing':
+    if what == 'mcap_file':                          # the bag's file instead of its folder
+        bag.mkdir()
+        bag = bag / 'bag.mcap'
+        bag.write_bytes(b'\x89MCAP0\r\n')
+    elif what != 'missing':
         bag.mkdir()
     if what in ('never_closed', 'no_controller'):
         (bag / 'bag.mcap').write_bytes(b'\x89MCAP0\r\n')
@@ -162,7 +167,9 @@ def test_replay_of_what_is_not_a_closed_bag_is_one_line(what: str, tmp_path: Pat
         (bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: {version: 9}\n')
     code = main(['replay', str(bag), '--out', str(tmp_path / 'replay')])
     err = capsys.readouterr().err
-    expected = {'missing': 'no such bag directory', 'no_mcap': 'not a bag',
+    expected = {'missing': 'no such bag directory',
+                'mcap_file': f'a file, not a bag directory (give the folder that holds it, '
+                             f'{bag.parent})', 'no_mcap': 'not a bag',
                 'never_closed': 'airship-sil recover', 'no_controller': 'give --controller'}[what]
     assert code == 2 and expected in err and err.count('\n') == 1
     assert not (tmp_path / 'replay').exists()
