@@ -380,10 +380,25 @@ def available_memory_bytes() -> int | None:
     return None
 
 
+def refuse_contradictions(args: argparse.Namespace) -> None:
+    """ConfigError (exit 2) for flags of `run` that cannot hold together: the in-process loop
+    has no node graph to spread, pace, put on a domain or feed from a vehicle."""
+    if not args.in_process:
+        return
+    graph_only = {'--multi-process': args.multi_process, '--realtime': args.realtime,
+                  '--source telemetry': args.source == 'telemetry',
+                  '--domain-id': args.domain_id is not None}
+    given = [flag for flag, chosen in graph_only.items() if chosen]
+    if given:
+        raise ConfigError(f'--in-process flies the cores without ROS; {" and ".join(given)} '
+                          f'{"is" if len(given) == 1 else "are"} for the node graph')
+
+
 def run(args: argparse.Namespace) -> int:
     """Fly the scenario closed loop for the chosen controllers; write the run directory. Bad
     input is refused before anything is written; a run that fails or is interrupted leaves
     its directory with `status` in run.json saying so."""
+    refuse_contradictions(args)
     if args.source == 'telemetry':
         scenario = load_scenario(args.scenario)
         out = run_directory(args, scenario)

@@ -182,3 +182,19 @@ def test_an_analysis_into_a_file_is_refused(tmp_path: Path, capsys) -> None:
     err = capsys.readouterr().err
     assert code == 2 and 'is a file' in err and err.count('\n') == 1
     assert taken.read_text() == 'mine\n'
+
+
+@pytest.mark.parametrize(('flags', 'said'), [
+    (['--multi-process'], '--multi-process is for the node graph'),
+    (['--realtime', '--domain-id', '7'], '--realtime and --domain-id are for the node graph'),
+    (['--source', 'telemetry', '--controller', 'usmc'], '--source telemetry is for the node graph'),
+])
+def test_in_process_with_a_flag_of_the_node_graph_is_refused_in_one_line(
+        flags: list[str], said: str, tmp_path: Path, capsys) -> None:
+    """The in-process loop has no graph to spread, pace, put on a domain or feed from a vehicle:
+    such a flag was ignored (telemetry failed on domain -1) and is now refused."""
+    out = tmp_path / 'run'
+    code = main(['run', '--in-process', *flags, '--out', str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and said in err and err.count('\n') == 1, err
+    assert not out.exists()
