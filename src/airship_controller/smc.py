@@ -41,12 +41,10 @@ from airship_controller.allocation import (
 from airship_controller.feasibility import required_wrench
 from airship_controller.trajectory import Reference
 from airship_model import model
-from airship_model.config import FILE_CONFIG, Real, load_ros_parameters
+from airship_model.config import FILE_CONFIG, Positive, Real, load_ros_parameters
 from airship_model.vehicle import Vehicle
 
-PositiveVector = tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
-                       Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)],
-                       Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]]
+PositiveVector = tuple[Positive, Positive, Positive, Positive, Positive, Positive]
 FilterTime = Annotated[Real, Field(ge=0, le=10)]  # s; 0 passes the estimate straight through
 FilterVector = tuple[FilterTime, FilterTime, FilterTime, FilterTime, FilterTime, FilterTime]
 Priority = Literal[1, 2]  # an axis of the allocation: 1 allocated first, 2 gets what is left
@@ -63,7 +61,7 @@ class ControllerConfig:
     surface_slope: PositiveVector  # Lambda, 1/s
     switching_gain: PositiveVector  # K, m/s^2 and rad/s^2
     boundary_layer: PositiveVector  # Phi, m/s and rad/s
-    cross_track_lookahead_m: Annotated[Real, Field(gt=0)]
+    cross_track_lookahead_m: Positive
     tau_weights: PositiveVector  # X, Y, Z (1/N), L, M, N (1/N m)
     axis_priority: tuple[Priority, Priority, Priority, Priority, Priority, Priority]  # 1 or 2
     input_weights: PositiveVector  # on v / half range

@@ -147,10 +147,6 @@ class Segment:
         """Heading change since the segment start at arc length sigma (m), rad."""
         return segment_heading(self.kind, self.length_m, self.turn, sigma)
 
-    def curvature(self, sigma: float) -> tuple[float, float]:
-        """Curvature (1/m) and its derivative along the path (1/m^2) at sigma."""
-        return segment_curvature(self.kind, self.length_m, self.turn, sigma)
-
     def displacement(self, sigma: float) -> tuple[float, float]:
         """(forward, right) displacement after arc length sigma, in the segment's entry frame, m."""
         return segment_displacement(self.kind, self.length_m, self.turn, sigma)

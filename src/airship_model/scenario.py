@@ -20,6 +20,7 @@ from airship_model.config import (
     ConfigError,
     Integer,
     NonNegative,
+    Positive,
     Real,
     packaged_or_path,
     read_yaml,
@@ -68,7 +69,7 @@ class RoundedSquare:
 
     kind: Literal['rounded_square']
     side_m: Annotated[Real, Field(gt=0, le=10_000)]
-    corner_radius_m: Annotated[Real, Field(gt=0)]
+    corner_radius_m: Positive
     altitude_m: Real
     speed_m_s: Speed
     start_corner_ned_m: Vector2 = (0.0, 0.0)
@@ -87,7 +88,7 @@ class Circle:
 
     kind: Literal['circle']
     center_ned_m: Vector2
-    radius_m: Annotated[Real, Field(gt=0)]
+    radius_m: Positive
     altitude_m: Real
     speed_m_s: Speed
     turn: Literal['right', 'left'] = 'right'
@@ -99,7 +100,7 @@ class FigureEight:
 
     kind: Literal['figure_eight']
     center_ned_m: Vector2
-    radius_m: Annotated[Real, Field(gt=0)]
+    radius_m: Positive
     altitude_m: Real
     speed_m_s: Speed
     heading_deg: Heading = 0.0
@@ -112,7 +113,7 @@ class Waypoints:
 
     kind: Literal['waypoints']
     file: str
-    corner_radius_m: Annotated[Real, Field(gt=0)]
+    corner_radius_m: Positive
     speed_m_s: Speed
 
 

@@ -291,8 +291,6 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
     from airship_estimator.ukf import load_observer_config
     from airship_sil.graph import Graph, graph_parameters, parameter_file
 
-    if args.controller == 'both':
-        raise ConfigError('--source telemetry flies one controller: give --controller smc or usmc')
     kind = args.controller
     directory = out / kind
     observer_config = load_observer_config(args.observer_params)
@@ -381,8 +379,11 @@ def available_memory_bytes() -> int | None:
 
 
 def refuse_contradictions(args: argparse.Namespace) -> None:
-    """ConfigError (exit 2) for flags of `run` that cannot hold together: the in-process loop
-    has no node graph to spread, pace, put on a domain or feed from a vehicle."""
+    """ConfigError (exit 2) for flags of `run` that cannot hold together: a vehicle's telemetry
+    feeds one controller; the in-process loop has no node graph to spread, pace, put on a domain
+    or feed from a vehicle."""
+    if args.source == 'telemetry' and args.controller == 'both':
+        raise ConfigError('--source telemetry flies one controller: give --controller smc or usmc')
     if not args.in_process:
         return
     graph_only = {'--multi-process': args.multi_process, '--realtime': args.realtime,
