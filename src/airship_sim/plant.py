@@ -115,10 +115,6 @@ class Plant:
         self.k += 1
         self._sample = self.environment.sample(self.t)
 
-    def true_odometry(self) -> Odometry:
-        """Noise-free state at the current step."""
-        return Odometry(self.t, self.x[:6].copy(), self.x[6:12].copy(), np.zeros(12))
-
     def measured_odometry(self) -> Odometry:
         """State as an off-the-shelf navigation filter reports it: true plus seeded white noise."""
         std = self._sample.noise_std
