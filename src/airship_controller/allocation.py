@@ -29,9 +29,11 @@ import math
 import numpy as np
 from numba import njit
 
+from airship_model.model import Params
+
 
 @njit(cache=True)
-def control_effectiveness(airspeed: float, params: np.void) -> np.ndarray:
+def control_effectiveness(airspeed: float, params: Params) -> np.ndarray:
     """B(Va): d tau / d v for v = [Fx, Fz, de, da, dr, Tt], body FRD."""
     p = params
     qbar = 0.5 * p.rho * airspeed * airspeed
@@ -101,7 +103,7 @@ def actuators_from_virtual(v: np.ndarray, thrust_max: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def produced_wrench(u: np.ndarray, airspeed: float, params: np.void) -> np.ndarray:
+def produced_wrench(u: np.ndarray, airspeed: float, params: Params) -> np.ndarray:
     """tau = B(Va) v for actuators u: what the allocation actually asks of the plant."""
     v = np.empty(6)
     v[0] = u[0] * math.cos(u[1])

@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from airship_model import model
+from airship_model.model import Params
 
 #: The margin reported for a demand that no deflection of the actuators can meet.
 MARGIN_FLOOR = -9.0
@@ -55,7 +56,7 @@ def _share(demand: float, low: float, high: float) -> float:
 
 @njit(cache=True)
 def required_wrench(velocity_ned: np.ndarray, acceleration_ned: np.ndarray, heading: float,
-                    yaw_rate: float, yaw_acceleration: float, params: np.void
+                    yaw_rate: float, yaw_acceleration: float, params: Params
                     ) -> tuple[np.ndarray, float]:
     """(tau, airspeed): the generalized force (body FRD, N and N m) that level flight with this
     motion and heading (rad) needs of the actuators under `params`, and the airspeed (m/s)."""
@@ -81,7 +82,7 @@ def required_wrench(velocity_ned: np.ndarray, acceleration_ned: np.ndarray, head
 
 
 @njit(cache=True)
-def utilization(tau: np.ndarray, airspeed: float, params: np.void) -> float:
+def utilization(tau: np.ndarray, airspeed: float, params: Params) -> float:
     """The largest share of an actuator's limit that making tau's X, Y, Z and N takes (module
     docstring); inf when no deflection makes them."""
     p = params
@@ -118,7 +119,7 @@ def utilization(tau: np.ndarray, airspeed: float, params: np.void) -> float:
 
 @njit(cache=True)
 def heading_utilization(velocity_ned: np.ndarray, acceleration_ned: np.ndarray, heading: float,
-                        yaw_rate: float, yaw_acceleration: float, params: np.void) -> float:
+                        yaw_rate: float, yaw_acceleration: float, params: Params) -> float:
     """`utilization` of level flight with this motion and heading (rad); inf past MAX_SIDESLIP."""
     tau, airspeed = required_wrench(velocity_ned, acceleration_ned, heading, yaw_rate,
                                     yaw_acceleration, params)
@@ -133,7 +134,7 @@ def heading_utilization(velocity_ned: np.ndarray, acceleration_ned: np.ndarray, 
 
 @njit(cache=True)
 def reference_margin(velocity_ned: np.ndarray, acceleration_ned: np.ndarray, path_heading: float,
-                     yaw_rate: float, yaw_acceleration: float, params: np.void,
+                     yaw_rate: float, yaw_acceleration: float, params: Params,
                      crab_angles: np.ndarray) -> tuple[float, float]:
     """(margin, crab): 1 - the least utilization over the headings path_heading + crab, and the
     crab (rad, > 0 nose right of the path) that needs it; margin MARGIN_FLOOR if none works.
@@ -174,7 +175,7 @@ _SMOOTHING = 9
 
 def reference_margins(t: np.ndarray, velocity_ned: np.ndarray, acceleration_ned: np.ndarray,
                       path_heading: np.ndarray, path_yaw_rate: np.ndarray,
-                      path_yaw_acceleration: np.ndarray, params: list[np.void],
+                      path_yaw_acceleration: np.ndarray, params: list[Params],
                       crab_angles: np.ndarray = CRAB_ANGLES) -> tuple[np.ndarray, np.ndarray]:
     """(margin, crab) at the times t (s, increasing) of a reference (rows of NED m/s, m/s^2;
     rad, rad/s, rad/s^2) under the plant `params` of each time (module docstring), the first pass

@@ -27,6 +27,7 @@ import numpy as np
 from airship_controller.feasibility import reference_margins
 from airship_controller.trajectory import Path2D, Reference
 from airship_model import model
+from airship_model.model import Params
 from airship_model.scenario import ReferenceRetiming
 
 #: Period of the speed planning, s.
@@ -42,7 +43,7 @@ _FITTED = np.array([0, 1, 5])
 
 
 def wind_from_lumped_uncertainty(eta: np.ndarray, nu: np.ndarray,
-                                 lumped_uncertainty: np.ndarray, params: np.void,
+                                 lumped_uncertainty: np.ndarray, params: Params,
                                  guess: np.ndarray, iterations: int = 5) -> np.ndarray:
     """The horizontal wind (NED, m/s, [north, east, 0]) that explains the lumped uncertainty
     (body FRD, N and N m) at the estimated state (module docstring), from `guess`."""
@@ -72,7 +73,7 @@ def wind_from_lumped_uncertainty(eta: np.ndarray, nu: np.ndarray,
 class ReferenceRetimer:
     """The path flown at a speed planned against the estimated wind (module docstring)."""
 
-    def __init__(self, path: Path2D, config: ReferenceRetiming, params: np.void) -> None:
+    def __init__(self, path: Path2D, config: ReferenceRetiming, params: Params) -> None:
         self.path = path
         self.config = config
         self.params = params.copy()

@@ -42,6 +42,7 @@ from airship_controller.feasibility import required_wrench
 from airship_controller.trajectory import Reference
 from airship_model import model
 from airship_model.config import FILE_CONFIG, Positive, Real, load_ros_parameters
+from airship_model.model import Params
 from airship_model.vehicle import Vehicle
 
 PositiveVector = tuple[Positive, Positive, Positive, Positive, Positive, Positive]
@@ -91,7 +92,7 @@ class ControlOutput:
 def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot_d: np.ndarray,
                      eta_ddot_d: np.ndarray, surface_slope: np.ndarray, switching_gain: np.ndarray,
                      boundary_layer: np.ndarray, switching: int, lumped_uncertainty: np.ndarray,
-                     params: np.void) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                     params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(tau, s, e) of the sliding mode law (module docstring); switching 0 sign, 1 sat, 2 tanh."""
     jac = model.kinematics_matrix(eta)
     e = eta - eta_d
@@ -115,7 +116,7 @@ def sliding_mode_law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_dot
 
 
 @njit(cache=True)
-def crab_angle(side_force_N: float, airspeed_m_s: float, params: np.void,
+def crab_angle(side_force_N: float, airspeed_m_s: float, params: Params,
                limit_rad: float) -> float:
     """Heading offset (rad, > 0 nose right) whose sideslip makes a side force Y (N, body FRD,
     > 0 right): Y / (q |CY_beta|), limited to +-limit_rad; zero without airspeed."""
@@ -128,7 +129,7 @@ def crab_angle(side_force_N: float, airspeed_m_s: float, params: np.void,
 
 @njit(cache=True)
 def turn_side_force(reference_eta: np.ndarray, reference_eta_dot: np.ndarray,
-                    reference_eta_ddot: np.ndarray, params: np.void) -> float:
+                    reference_eta_ddot: np.ndarray, params: Params) -> float:
     """The side force (N, body FRD, > 0 right) that the nominal model needs beyond its
     aerodynamics at zero sideslip to fly the reference's turn: the sway row of the inverse
     dynamics (`feasibility.required_wrench`) at the reference's motion, heading along the path,
@@ -280,7 +281,7 @@ class SlidingModeController:
         self._gain, self._gain_dt = np.ones(6), -1.0
 
     @property
-    def params(self) -> np.void:
+    def params(self) -> Params:
         """The nominal model's parameter record (a view into the packed one the step takes)."""
         return self._packed_params[0]
 

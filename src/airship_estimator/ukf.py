@@ -20,37 +20,41 @@ from __future__ import annotations
 import math
 from importlib import resources
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Annotated, Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from numba import njit
+from pydantic import Field
 from pydantic.dataclasses import dataclass as file_dataclass
 
 from airship_model import model
-from airship_model.config import FILE_CONFIG, Between, load_ros_parameters
+from airship_model.config import FILE_CONFIG, Real, load_ros_parameters
+from airship_model.model import Params
 from airship_model.vehicle import Vehicle
 
 STATE_SIZE = 18
 MEASUREMENT_SIZE = 12
 ANGLES = slice(3, 6)
 
-Alpha = Between(0.0, 1.0, above=True)
-Beta = Between(0.0, 10.0)
+Alpha = Annotated[Real, Field(gt=0.0, le=1.0)]
+Beta = Annotated[Real, Field(ge=0.0, le=10.0)]
 #: n + kappa >= 1 for the n = 18 states: below it the sigma points' spread is not real.
-Kappa = Between(1.0 - STATE_SIZE, 100.0)
-StepLength = Between(0.0, 0.1, above=True)
+Kappa = Annotated[Real, Field(ge=1.0 - STATE_SIZE, le=100.0)]
+StepLength = Annotated[Real, Field(gt=0.0, le=0.1)]
 #: Standard deviations (in the unit of the field's name): 0 allowed where a state may be
 #: known exactly; the lumped uncertainty's process noise and R must be above 0, or the
 #: estimate cannot move and R is singular (the filter would reset its covariance every step).
-PositionStd = Between(0.0, 100.0)
-AngleStd = Between(0.0, math.pi)
-SpeedStd = Between(0.0, 20.0)
-LumpedStd = Between(0.0, 1e4)
-LumpedProcessStd = Between(0.0, 1e4, above=True)
-MeasurementStd = tuple[Between(0.0, 100.0, above=True), Between(0.0, math.pi, above=True),
-                       Between(0.0, 20.0, above=True), Between(0.0, 20.0, above=True)]
+PositionStd = Annotated[Real, Field(ge=0.0, le=100.0)]
+AngleStd = Annotated[Real, Field(ge=0.0, le=math.pi)]
+SpeedStd = Annotated[Real, Field(ge=0.0, le=20.0)]
+LumpedStd = Annotated[Real, Field(ge=0.0, le=1e4)]
+LumpedProcessStd = Annotated[Real, Field(gt=0.0, le=1e4)]
+MeasurementStd = tuple[Annotated[Real, Field(gt=0.0, le=100.0)],
+                       Annotated[Real, Field(gt=0.0, le=math.pi)],
+                       Annotated[Real, Field(gt=0.0, le=20.0)],
+                       Annotated[Real, Field(gt=0.0, le=20.0)]]
 
 
 @file_dataclass(frozen=True, config=FILE_CONFIG)
@@ -99,7 +103,7 @@ class ObserverConfig:
 
 
 @njit(cache=True)
-def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray, params: np.void,
+def observer_transition(x: np.ndarray, dt: float, applied: np.ndarray, params: Params,
                         out: np.ndarray | None = None, scratch: np.ndarray | None = None
                         ) -> np.ndarray:
     """Explicit Euler step of the observer's process model over dt seconds (d held). Into `out`
@@ -287,7 +291,7 @@ class LumpedUncertaintyUKF(UnscentedKalmanFilter):
         self._mahalanobis = None
 
 
-def stock_ukf(dt: float, config: ObserverConfig, params: np.void) -> UnscentedKalmanFilter:
+def stock_ukf(dt: float, config: ObserverConfig, params: Params) -> UnscentedKalmanFilter:
     """The same filter built from stock filterpy (per-point loops), for comparison."""
     points = MerweScaledSigmaPoints(STATE_SIZE, config.alpha, config.beta, config.kappa,
                                     sqrt_method=scipy.linalg.cholesky)
@@ -369,7 +373,7 @@ class LumpedUncertaintyObserver:
         self._ahead: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
-    def params(self) -> np.void:
+    def params(self) -> Params:
         """The nominal model's parameter record (a view into the packed one the steps take)."""
         return self._packed_params[0]
 

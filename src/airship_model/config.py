@@ -33,12 +33,6 @@ NonNegative = typing.Annotated[Real, Field(ge=0)]
 Integer = typing.Annotated[int, Strict()]
 
 
-def Between(low: float, high: float, *, above: bool = False) -> Any:
-    """A finite number in [low, high] (in (low, high] if `above`)."""
-    bound = Field(gt=low, le=high) if above else Field(ge=low, le=high)
-    return typing.Annotated[Real, bound]
-
-
 class StrictLoader(yaml.SafeLoader):
     """PyYAML's safe loader, stricter: a key given twice is an error (not "the last one wins"),
     and floats are read as YAML 1.2 reads them (`1e-5` is a number, not a string)."""

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -42,6 +43,9 @@ _SCALARS = (
 #: Aerodynamic coefficients that a disturbance may scale.
 AERO_COEFFICIENTS = tuple(name for name in _SCALARS if name.startswith('C'))
 
+#: A vehicle's parameters: one `np.void` of PARAMS_DTYPE. Typed Any, since the jitted functions
+#: read its fields as attributes (numba's record access), which a type checker cannot see.
+Params = Any
 PARAMS_DTYPE = np.dtype(
     [(name, np.float64) for name in _SCALARS]
     + [
@@ -85,7 +89,7 @@ def mass_matrix(vehicle: Vehicle, r_G: np.ndarray | None = None) -> np.ndarray:
     return mass
 
 
-def packed(params: np.void) -> np.ndarray:
+def packed(params: Params) -> np.ndarray:
     """`params` in a one-element array, as the per-step jitted functions take it (a copy)."""
     return np.array([params])
 
@@ -96,7 +100,7 @@ def plant_params(
     r_G: np.ndarray | None = None,
     aero_scale: Mapping[str, float] | None = None,
     wind_ned: np.ndarray | None = None,
-) -> np.void:
+) -> Params:
     """Build the parameter record of a plant: the vehicle, optionally with a shifted CG (m, body
     FRD), scaled aerodynamic coefficients (name -> factor) and a wind (m/s, NED)."""
     record = np.zeros(1, dtype=PARAMS_DTYPE)[0]
@@ -235,7 +239,7 @@ def kinematics(eta: np.ndarray, nu: np.ndarray, out: np.ndarray | None = None,
 
 
 @njit(cache=True)
-def coriolis_centrifugal(nu: np.ndarray, params: np.void,
+def coriolis_centrifugal(nu: np.ndarray, params: Params,
                          out: np.ndarray | None = None) -> np.ndarray:
     """F_d(nu): Coriolis and centrifugal generalized force, body FRD (N, N m).
 
@@ -267,7 +271,7 @@ def coriolis_centrifugal(nu: np.ndarray, params: np.void,
 
 
 @njit(cache=True)
-def aerostatics(eta: np.ndarray, params: np.void, out: np.ndarray | None = None) -> np.ndarray:
+def aerostatics(eta: np.ndarray, params: Params, out: np.ndarray | None = None) -> np.ndarray:
     """G(eta) = [(W - B) g_b, W r_G x g_b], body FRD (N, N m): weight at the CG, buoyancy at the CV,
     with g_b = (-sin theta, sin phi cos theta, cos phi cos theta) the down direction in body axes.
     Into `out` if given."""
@@ -303,7 +307,7 @@ def air_relative_velocity(eta: np.ndarray, nu: np.ndarray, wind_ned: np.ndarray,
 
 
 @njit(cache=True)
-def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void,
+def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: Params,
                  out: np.ndarray | None = None) -> np.ndarray:
     """A(nu_r, delta): aerodynamic force and moment, body FRD (N, N m).
 
@@ -354,7 +358,7 @@ def aerodynamics(nu_r: np.ndarray, u: np.ndarray, params: np.void,
 
 
 @njit(cache=True)
-def propulsion(u: np.ndarray, params: np.void, out: np.ndarray | None = None) -> np.ndarray:
+def propulsion(u: np.ndarray, params: Params, out: np.ndarray | None = None) -> np.ndarray:
     """P(u) = [T cos mu, Tt, -T sin mu, -zt Tt, T (zp cos mu + xp sin mu), xt Tt], body FRD
     (N, N m): main thrust T tilted by mu about body y at (xp, +-yp, zp), tail rotor Tt along +y at
     (xt, 0, zt). The surface deflections act through `aerodynamics`. Into `out` if given."""
@@ -389,7 +393,7 @@ def _add(total: np.ndarray, term: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
+def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: Params,
                       out: np.ndarray | None = None, rot: np.ndarray | None = None,
                       scratch: np.ndarray | None = None) -> np.ndarray:
     """F_d(nu) + A(nu_r, delta) + G(eta) + P(u): the right-hand side of M nu_dot, body FRD.
@@ -409,7 +413,7 @@ def generalized_force(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np
 
 
 @njit(cache=True)
-def dynamics(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
+def dynamics(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: Params,
              lumped_uncertainty: np.ndarray, out: np.ndarray | None = None,
              rot: np.ndarray | None = None, scratch: np.ndarray | None = None) -> np.ndarray:
     """nu_dot = M^-1 (F_d + A + G + P(u) + d), body FRD (m/s^2, rad/s^2); d is the lumped
@@ -423,7 +427,7 @@ def dynamics(eta: np.ndarray, nu: np.ndarray, u: np.ndarray, params: np.void,
 
 
 @njit(cache=True)
-def actuator_rate(u_applied: np.ndarray, u_command: np.ndarray, params: np.void) -> np.ndarray:
+def actuator_rate(u_applied: np.ndarray, u_command: np.ndarray, params: Params) -> np.ndarray:
     """First-order lag towards the command clipped to [u_min, u_max]: (sat(u_c) - u) / tau."""
     target = np.minimum(np.maximum(u_command, params.u_min), params.u_max)
     return (target - u_applied) / params.u_tau
@@ -440,7 +444,7 @@ def actuator_lag_exact(u_applied: np.ndarray, u_command: np.ndarray, dt: float,
 
 
 @njit(cache=True)
-def plant_rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.void,
+def plant_rhs(t: float, x: np.ndarray, u: np.ndarray, params: Params,
               out: np.ndarray | None = None, scratch: np.ndarray | None = None) -> np.ndarray:
     """x_dot = f(t, x, u, params) for x = [eta, nu, applied actuators] and command u
     (python-control convention; the model is time-invariant, the time comes in via params).

@@ -16,7 +16,6 @@ from pydantic.dataclasses import dataclass
 
 from airship_model.config import (
     FILE_CONFIG,
-    Between,
     ConfigError,
     Integer,
     NonNegative,
@@ -56,10 +55,10 @@ class NavigationNoise:
     """Standard deviations of the odometry the plant reports (white, Gaussian, per axis); the
     limits are those of a navigation filter that still works at all."""
 
-    position_m: Between(0.0, 100.0) = 0.0
-    attitude_deg: Between(0.0, 45.0) = 0.0
-    velocity_m_s: Between(0.0, 10.0) = 0.0
-    angular_rate_deg_s: Between(0.0, 90.0) = 0.0
+    position_m: Annotated[Real, Field(ge=0.0, le=100.0)] = 0.0
+    attitude_deg: Annotated[Real, Field(ge=0.0, le=45.0)] = 0.0
+    velocity_m_s: Annotated[Real, Field(ge=0.0, le=10.0)] = 0.0
+    angular_rate_deg_s: Annotated[Real, Field(ge=0.0, le=90.0)] = 0.0
 
 
 @dataclass(frozen=True, config=FILE_CONFIG)

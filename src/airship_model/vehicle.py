@@ -16,7 +16,6 @@ from pydantic.dataclasses import dataclass
 
 from airship_model.config import (
     FILE_CONFIG,
-    Between,
     ConfigError,
     Real,
     load,
@@ -29,17 +28,17 @@ ACTUATOR_NAMES = ('thrust', 'tilt', 'elevator_left', 'elevator_right', 'rudder',
 
 #: The schema's limits of a vehicle: generous for any airship the model is meant for (a few
 #: metres to a few hundred), there to refuse typos and units gone wrong, never a real design.
-Length = Between(0.0, 300.0, above=True)            # m
-Offset = Between(-300.0, 300.0)                      # m, body FRD from the CV
-Volume = Between(0.0, 1e7, above=True)               # m^3
-Mass = Between(0.0, 1e7, above=True)                 # kg
-Force = Between(0.0, 1e9)                            # N
-Inertia = Between(0.0, 1e12, above=True)             # kg m^2
-ProductOfInertia = Between(-1e12, 1e12)              # kg m^2
-AddedMass = Between(0.0, 1e12)                       # kg, kg m, kg m^2
-Coefficient = Between(-100.0, 100.0)                 # dimensionless aerodynamic coefficient
-Damping = Between(0.0, 1e12)                         # linear and quadratic damping, SI
-ActuatorLimit = Between(-1e7, 1e7)                   # N or deg
+Length = Annotated[Real, Field(gt=0.0, le=300.0)]             # m
+Offset = Annotated[Real, Field(ge=-300.0, le=300.0)]          # m, body FRD from the CV
+Volume = Annotated[Real, Field(gt=0.0, le=1e7)]               # m^3
+Mass = Annotated[Real, Field(gt=0.0, le=1e7)]                 # kg
+Force = Annotated[Real, Field(ge=0.0, le=1e9)]                # N
+Inertia = Annotated[Real, Field(gt=0.0, le=1e12)]             # kg m^2
+ProductOfInertia = Annotated[Real, Field(ge=-1e12, le=1e12)]  # kg m^2
+AddedMass = Annotated[Real, Field(ge=0.0, le=1e12)]           # kg, kg m, kg m^2
+Coefficient = Annotated[Real, Field(ge=-100.0, le=100.0)]     # aerodynamic, dimensionless
+Damping = Annotated[Real, Field(ge=0.0, le=1e12)]             # linear and quadratic damping, SI
+ActuatorLimit = Annotated[Real, Field(ge=-1e7, le=1e7)]       # N or deg
 
 
 @dataclass(frozen=True, config=FILE_CONFIG)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from airship_model import model
+from airship_model.model import Params
 from airship_model.scenario import (
     AerodynamicScaling,
     CgShift,
@@ -100,7 +101,7 @@ class EnvironmentSample:
     noise_std: np.ndarray
 
     @property
-    def params(self) -> np.void:
+    def params(self) -> Params:
         """The parameter record (a view into `packed_params`)."""
         return self.packed_params[0]
 
@@ -168,7 +169,7 @@ class Environment:
         self._last = (key, sample)
         return sample
 
-    def _disturbed_params(self, strengths: tuple[float, ...]) -> np.void:
+    def _disturbed_params(self, strengths: tuple[float, ...]) -> Params:
         """The parameter record (no wind) with the aerodynamic-scaling and CG-shift events
         (`_params_events`) at the given strengths."""
         aero_scale: dict[str, float] = {}

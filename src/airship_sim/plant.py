@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 from airship_model import model
+from airship_model.model import Params
 from airship_model.scenario import Scenario
 from airship_model.vehicle import Vehicle
 from airship_sim.environment import Environment
@@ -94,12 +95,12 @@ class Plant:
         return self.k * self.step_s
 
     @property
-    def params(self) -> np.void:
+    def params(self) -> Params:
         """True plant parameters at the current step (wind included)."""
         return self._sample.params
 
     @property
-    def nominal_params(self) -> np.void:
+    def nominal_params(self) -> Params:
         """The nominal model's parameters (no wind; a view into the packed record)."""
         return self._packed_nominal_params[0]
 

@@ -10,6 +10,7 @@ from scipy.optimize import fsolve
 
 from airship_model import model
 from airship_model.config import ConfigError
+from airship_model.model import Params
 
 #: Below this airspeed the surfaces have no authority: trim is rest with zero input, m/s.
 HOVER_SPEED_M_S = 0.1
@@ -42,7 +43,7 @@ class Trim:
         return x
 
 
-def level_flight_trim(params: np.void, speed_m_s: float) -> Trim:
+def level_flight_trim(params: Params, speed_m_s: float) -> Trim:
     """Solve X = Z = M = 0 for (T, de, theta) in level flight at `speed_m_s` through still air.
 
     Level flight means the velocity is horizontal: body u = V cos(theta), w = V sin(theta), so
