@@ -13,7 +13,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any, NoReturn
+from typing import Any, NoReturn, cast
 
 import rclpy
 from rclpy.duration import Duration
@@ -32,7 +32,15 @@ from airship_runtime.deadlines import Deadlines
 from airship_runtime.join import STALL_REPORT_S, Joiner
 from airship_runtime.latency import ComputeTime, LatencyHistogram
 from airship_runtime.scheduling import request_rt_priority, scheduling
-from airship_runtime.step import FAILURE_EXIT_CODE, ConfigError, Step, exit_process, message_kind
+from airship_runtime.step import (
+    FAILURE_EXIT_CODE,
+    ConfigError,
+    SourceStep,
+    Step,
+    WatchedStep,
+    exit_process,
+    message_kind,
+)
 from airship_runtime.topology import RECORDER, SOURCES, Topology, topology
 
 #: Parameters that rclpy declares on every node; they are not the step's.
@@ -219,8 +227,10 @@ class NodeRuntime(Node):
         self.latencies = LatencyHistogram()
         #: The wall time of the steps, and of the preparations for the next, per report period.
         self.step_time, self.prepare_time = ComputeTime('step_time'), ComputeTime('prepare_time')
-        #: A real-time source's deadlines.
-        self.deadlines = Deadlines(self.step_function.period_ns / 1e9) if self.realtime else None
+        #: A source's step period (ns; 0 for the others), and a real-time source's deadlines.
+        self._period_ns = (cast(SourceStep, self.step_function).period_ns
+                           if self.spec.is_source else 0)
+        self.deadlines = Deadlines(self._period_ns / 1e9) if self.realtime else None
         self._guards_overload = False
         #: Why the node stopped before its end (one line; its process exits with an error).
         self.failure: str | None = None
@@ -405,7 +415,7 @@ class NodeRuntime(Node):
         those in the process (the caller drains the bus)."""
         if self.realtime:
             self._published_at[stamp] = time.monotonic()
-            self._published_at.pop(stamp - 100 * self.step_function.period_ns, None)
+            self._published_at.pop(stamp - 100 * self._period_ns, None)
         bus = self.bus
         for topic, publisher in self._outputs:
             value = outputs.get(topic)
@@ -424,7 +434,7 @@ class NodeRuntime(Node):
         if silent_s < self._watchdog_s:
             return
         now = time.time_ns()
-        self._publish(now, self.step_function.safe_outputs())
+        self._publish(now, cast(WatchedStep, self.step_function).safe_outputs())
         if self.bus is not None:
             self.bus.drain()
         entering = not self.safe

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+from collections.abc import Mapping
 from typing import Any, NoReturn, Protocol
 
 Arrays = dict[str, Any]
@@ -23,10 +24,10 @@ class ConfigError(ValueError):
 class Step(Protocol):
     """A node's step function and what it reports."""
 
-    def step(self, stamp: int, inputs: dict[str, Arrays]) -> dict[str, Arrays | bytes] | None:
+    def step(self, stamp: int, inputs: dict[str, Arrays]) -> Mapping[str, Arrays | bytes] | None:
         """The outputs of the step at `stamp` (ns), or None when a source has finished."""
 
-    def status(self) -> dict[str, object]:
+    def status(self) -> Mapping[str, object]:
         """Values for /diagnostics (strings or numbers)."""
 
 
