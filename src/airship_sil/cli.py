@@ -572,7 +572,8 @@ def replay_bag(args: argparse.Namespace) -> int:
                                   out / 'bag', replay=bag)
     with domain(args) as domain_id:
         graph = Graph(out, parameter_file(out / 'ros_parameters.yaml', parameters), domain_id,
-                      replay=True, stall_timeout_s=args.stall_timeout,
+                      compose=not args.multi_process, replay=True,
+                      stall_timeout_s=args.stall_timeout,
                       start_timeout_s=args.start_timeout, rt_priority=args.rt_priority)
         graph.run(timeout_s=args.timeout)
     comparison = compare_commands(bag, out / 'bag')
@@ -830,6 +831,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--controller', choices=('smc', 'usmc'),
                         help='controller to replay through (default: the recorded one)')
     replay.add_argument('--out', help='output directory (default: next to the bag)')
+    replay.add_argument('--multi-process', action='store_true',
+                        help='one process per node, the recorder too (default: the loop and '
+                             'its recorder composed in one process)')
     add_graph_arguments(replay)
     replay.add_argument('--controller-params', help='ROS parameter file of the controller')
     replay.add_argument('--observer-params', help='ROS parameter file of the observer')

@@ -48,6 +48,8 @@ COMPOSED = 'loop'                         #: the process name of the composed lo
 COMPOSED_MODULE = 'airship_sil.compose'
 #: The composed loop's option that composes the recorder in with it.
 WITH_RECORDER = '--recorder'
+#: The composed loop's option that puts a replayed bag in the simulator's place.
+REPLAYED = '--replay'
 
 
 _PR_SET_PDEATHSIG = 1
@@ -336,11 +338,12 @@ class Graph:
         if self.telemetry:                         # the vehicle outside takes the simulator's place
             for name in TELEMETRY_NODES:
                 self._start(name, NODE_MODULES[name])
+        elif self.compose:                         # the recorder composed in
+            self._start(COMPOSED, COMPOSED_MODULE, (*((WITH_RECORDER,) if self.record else ()),
+                                                    *((REPLAYED,) if self.replay else ())))
         elif self.replay:                          # a bag takes the simulator's place
             for name in REPLAY_NODES:
                 self._start(name, NODE_MODULES[name])
-        elif self.compose:                         # the recorder composed in
-            self._start(COMPOSED, COMPOSED_MODULE, (WITH_RECORDER,) if self.record else ())
         else:
             for name in LOOP_NODES:
                 self._start(name, NODE_MODULES[name])
@@ -350,7 +353,7 @@ class Graph:
         """The process whose exit ends the run (None in telemetry: it ends when stopped)."""
         if self.telemetry:
             return None
-        return 'replay' if self.replay else COMPOSED if self.compose else 'simulator'
+        return COMPOSED if self.compose else 'replay' if self.replay else 'simulator'
 
     def failed(self) -> NodeProcess | None:
         """A process that exited before the clock owner finished, or with an error."""
@@ -523,7 +526,7 @@ class Graph:
     @property
     def _bag_holder(self) -> str:
         """The process whose recorder writes the bag: the recorder's, or the composed loop's."""
-        composed_loop = self.compose and not (self.telemetry or self.replay)
+        composed_loop = self.compose and not self.telemetry
         return COMPOSED if composed_loop and self.record else 'recorder'
 
     @staticmethod

@@ -1,4 +1,5 @@
-"""Replay in lockstep: the same controller reproduces the recorded commands exactly."""
+"""Replay in lockstep: the same controller reproduces the recorded commands exactly, composed
+in one process (the default) and one process per node."""
 
 from __future__ import annotations
 
@@ -13,10 +14,11 @@ def test_replay_reproduces_the_commands_and_the_other_controller_differs(
     graph.wait(timeout_s=240)
     graph.finish()
     bag = graph.directory / 'bag'
-    for kind in ('usmc', 'smc'):
-        out = tmp_path / f'replay-{kind}'
-        assert main(['replay', str(bag), '--controller', kind, '--out', str(out),
+    for kind, processes in (('usmc', []), ('usmc', ['--multi-process']), ('smc', [])):
+        out = tmp_path / f'replay-{kind}{"-".join(processes)}'
+        assert main(['replay', str(bag), '--controller', kind, '--out', str(out), *processes,
                      '--domain-id', str(domain_ids()), '--timeout', '240']) == 0
+        assert (out / 'logs' / ('replay.log' if processes else 'loop.log')).exists()
         result = json.loads((out / 'replay.json').read_text())
         assert result['steps'] == result['recorded_steps'] == 500
         if kind == 'usmc':
