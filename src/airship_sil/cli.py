@@ -305,7 +305,8 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
                                          f'controller_{kind}': controller_config}, sys.argv)
         directory.mkdir(parents=True)
         graph = Graph(directory, parameter_file(directory / 'ros_parameters.yaml', parameters),
-                      domain_id, telemetry=True, rt_priority=args.rt_priority)
+                      domain_id, compose=not args.multi_process, telemetry=True,
+                      rt_priority=args.rt_priority)
         print(f'telemetry: listening on {contract.ODOM.resolved()} (ROS domain {domain_id}, QoS '
               f'{args.odometry_qos}), commanding on {contract.ACTUATORS.resolved()}; Ctrl-C stops',
               file=sys.stderr)

@@ -48,8 +48,9 @@ COMPOSED = 'loop'                         #: the process name of the composed lo
 COMPOSED_MODULE = 'airship_sil.compose'
 #: The composed loop's option that composes the recorder in with it.
 WITH_RECORDER = '--recorder'
-#: The composed loop's option that puts a replayed bag in the simulator's place.
-REPLAYED = '--replay'
+#: The composed loop's options that put a replayed bag, or a vehicle outside (its telemetry),
+#: in the simulator's place.
+REPLAYED, TELEMETRY = '--replay', '--telemetry'
 
 
 _PR_SET_PDEATHSIG = 1
@@ -335,12 +336,14 @@ class Graph:
         """Start the processes."""
         if self.record and self._bag_holder == 'recorder':
             self._start('recorder', NODE_MODULES['recorder'])
-        if self.telemetry:                         # the vehicle outside takes the simulator's place
+        if self.compose:
+            recorder = self.record and self._bag_holder == COMPOSED
+            self._start(COMPOSED, COMPOSED_MODULE, (*((WITH_RECORDER,) if recorder else ()),
+                                                    *((REPLAYED,) if self.replay else ()),
+                                                    *((TELEMETRY,) if self.telemetry else ())))
+        elif self.telemetry:                       # the vehicle outside takes the simulator's place
             for name in TELEMETRY_NODES:
                 self._start(name, NODE_MODULES[name])
-        elif self.compose:                         # the recorder composed in
-            self._start(COMPOSED, COMPOSED_MODULE, (*((WITH_RECORDER,) if self.record else ()),
-                                                    *((REPLAYED,) if self.replay else ())))
         elif self.replay:                          # a bag takes the simulator's place
             for name in REPLAY_NODES:
                 self._start(name, NODE_MODULES[name])
@@ -525,7 +528,9 @@ class Graph:
 
     @property
     def _bag_holder(self) -> str:
-        """The process whose recorder writes the bag: the recorder's, or the composed loop's."""
+        """The process whose recorder writes the bag: the recorder's, or the composed loop's.
+        A vehicle's commands do not wait for the bag: in telemetry the recorder runs apart, one
+        priority below the loop."""
         composed_loop = self.compose and not self.telemetry
         return COMPOSED if composed_loop and self.record else 'recorder'
 

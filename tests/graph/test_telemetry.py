@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+import pytest
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -124,14 +125,17 @@ class Vehicle:
         self.context.try_shutdown()
 
 
-def test_watchdog_rejections_and_stamp_driven_steps(tmp_path, domain_ids) -> None:
+@pytest.mark.parametrize('compose', [False, True], ids=['multi_process', 'composed'])
+def test_watchdog_rejections_and_stamp_driven_steps(compose: bool, tmp_path, domain_ids) -> None:
+    """One process per node, or the three composed in one (the default of `airship-sil run
+    --source telemetry`) with the recorder apart."""
     domain_id = domain_ids()
     scenario = load_scenario('paper', duration_s=60.0)
     parameters = graph_parameters('paper', scenario, load_observer_config(),
                                   load_controller_config(kind='usmc'), tmp_path / 'bag',
                                   telemetry=True, watchdog_timeout_s=WATCHDOG_S)
     graph = Graph(tmp_path, parameter_file(tmp_path / 'ros_parameters.yaml', parameters), domain_id,
-                  telemetry=True)
+                  compose=compose, telemetry=True)
     graph.start()
     vehicle = Vehicle(domain_id)
     try:

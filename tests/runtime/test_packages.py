@@ -1,6 +1,6 @@
 """A node imports only what it runs: the observer, the controller and the trajectory generator of
-a real vehicle (telemetry) load nothing of the simulator; the command line loads what a command
-needs when it runs."""
+a real vehicle (telemetry), alone or composed, load nothing of the simulator; the command line
+loads what a command needs when it runs."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 TELEMETRY_NODES = ('airship_estimator.node', 'airship_controller.node',
-                   'airship_controller.trajectory_node')
+                   'airship_controller.trajectory_node', 'airship_sil.compose')
 
 
 def test_telemetry_nodes_import_nothing_of_the_simulator() -> None:
