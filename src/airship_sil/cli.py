@@ -32,6 +32,7 @@ from airship_sil.graph import (
     RT_PRIORITY,
     STALL_TIMEOUT_S,
     START_TIMEOUT_S,
+    Graph,
     GraphError,
     on_stop_signal,
 )
@@ -167,7 +168,7 @@ class GraphFlight:
                  observer_config: object, controller_config: object, progress: Progress,
                  domain_id: int) -> None:
         from airship_controller.trajectory import make_trajectory
-        from airship_sil.graph import Graph, graph_parameters, parameter_file
+        from airship_sil.graph import graph_parameters, parameter_file
 
         self.kind, self.realtime = kind, args.realtime
         directory = out / kind
@@ -289,7 +290,7 @@ def run_telemetry(args: argparse.Namespace, scenario: Scenario, out: Path) -> in
     (or `--duration` s of wall time); the bag records what came in and what was commanded."""
     from airship_controller.smc import load_controller_config
     from airship_estimator.ukf import load_observer_config
-    from airship_sil.graph import Graph, graph_parameters, parameter_file
+    from airship_sil.graph import graph_parameters, parameter_file
 
     kind = args.controller
     directory = out / kind
@@ -547,7 +548,7 @@ def replay_bag(args: argparse.Namespace) -> int:
     from airship_estimator.ukf import load_observer_config
     from airship_sil.analysis import bag_scenario
     from airship_sil.bag import BagError, bag_mcap_files, bag_metadata
-    from airship_sil.graph import Graph, graph_parameters, parameter_file
+    from airship_sil.graph import graph_parameters, parameter_file
     from airship_sil.replay import compare_commands
 
     bag = Path(args.bag).resolve()
@@ -576,7 +577,11 @@ def replay_bag(args: argparse.Namespace) -> int:
                       compose=not args.multi_process, replay=True,
                       stall_timeout_s=args.stall_timeout,
                       start_timeout_s=args.start_timeout, rt_priority=args.rt_priority)
-        graph.run(timeout_s=args.timeout)
+        try:
+            graph.run(timeout_s=args.timeout)
+        except KeyboardInterrupt:
+            print(f'airship-sil: interrupted: {replay_kept(graph)}', file=sys.stderr)
+            return 130
     comparison = compare_commands(bag, out / 'bag')
     (out / 'replay.json').write_text(json.dumps(
         {'bag': str(bag), 'recorded_controller': recorded_kind, 'controller': kind,
@@ -586,6 +591,17 @@ def replay_bag(args: argparse.Namespace) -> int:
     for name, difference in comparison['max_abs_difference'].items():
         print(f'  {name}: max |replayed - recorded| = {difference:.6g}')
     return 0
+
+
+def replay_kept(graph: Graph) -> str:
+    """What an interrupted replay leaves: no bag, a closed one, or one to recover."""
+    bag = graph.bag
+    if bag is None or not (bag / 'bag.mcap').exists():
+        return 'before the replay began; no bag was written'
+    if graph.bag_closed:
+        return f'the bag of the part replayed, {bag}, closed'
+    return (f'the bag of the part replayed, {bag}, not closed (`airship-sil recover {bag}` '
+            'rescues its messages)')
 
 
 def campaign(args: argparse.Namespace) -> int:

@@ -6,6 +6,7 @@ The runner itself is a small rclpy node that only listens to /diagnostics for pr
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import fcntl
 import functools
@@ -20,7 +21,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -98,18 +99,36 @@ LOCK_DIRECTORY = Path(tempfile.gettempdir()) / 'airship-sil-domains'
 
 #: Set by `on_stop_signal` (Ctrl-C, SIGTERM).
 STOP_REQUESTED = threading.Event()
-#: Set while `wait_graphs` waits on graphs.
-_WAITING = threading.Event()
+#: Set while graphs start or are waited on (`deferred_stop`).
+_DEFERRING = threading.Event()
 
 
 def on_stop_signal(signum: int, frame: Any) -> None:
-    """The CLI's SIGINT/SIGTERM handler. While a graph is waited on, it only asks for the stop,
-    which `Graph.wait` acts on between two polls: a KeyboardInterrupt raised inside rclpy's
-    C++ code (the listener's spin) comes out as a RuntimeError. Elsewhere, or at a second
-    signal, it raises KeyboardInterrupt at once."""
+    """The CLI's SIGINT/SIGTERM handler. While graphs start or are waited on, it only asks for
+    the stop, which the runner acts on at its next safe point (`stop_point`): a
+    KeyboardInterrupt raised inside rclpy's C++ code (the listener's spin) comes out as a
+    RuntimeError, and one inside an interpreter callback (the logging module's at-fork hook,
+    as a node process starts) as a traceback on stderr. Elsewhere, or at a second signal, it
+    raises KeyboardInterrupt at once."""
     first = not STOP_REQUESTED.is_set()
     STOP_REQUESTED.set()
-    if not (_WAITING.is_set() and first):
+    if not (_DEFERRING.is_set() and first):
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def deferred_stop() -> Iterator[None]:
+    """Within it, Ctrl-C and SIGTERM wait for the next `stop_point`."""
+    _DEFERRING.set()
+    try:
+        yield
+    finally:
+        _DEFERRING.clear()
+
+
+def stop_point() -> None:
+    """KeyboardInterrupt if a stop was asked for: a safe point to act on Ctrl-C / SIGTERM."""
+    if STOP_REQUESTED.is_set():
         raise KeyboardInterrupt
 
 
@@ -568,14 +587,12 @@ def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
     """`Graph.wait` for several graphs at once (each its own domain): their wall times (s).
     `on_done` is called on each as it finishes; an error in one raises at once, naming the
     graph in its `graph` (the caller stops the others)."""
-    _WAITING.set()
-    try:
+    with deferred_stop():
         for graph in graphs:
             graph._begin_wait()
         walls: dict[int, float] = {}
         while len(walls) < len(graphs):
-            if STOP_REQUESTED.is_set():            # a safe point to act on Ctrl-C / SIGTERM
-                raise KeyboardInterrupt
+            stop_point()
             for index, (graph, report) in enumerate(zip(graphs, progress)):
                 if index in walls:
                     continue
@@ -593,23 +610,25 @@ def wait_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
             if len(walls) < len(graphs):
                 time.sleep(0.05)
         return [walls[index] for index in range(len(graphs))]
-    finally:
-        _WAITING.clear()
 
 
 def start_graphs(graphs: list[Graph]) -> None:
     """`Graph.start` for several graphs at once: they listen on their domains together."""
-    for graph in graphs:
-        graph.listener = GraphListener(graph.domain_id)
-    deadline = time.monotonic() + DISCOVERY_S
-    while time.monotonic() < deadline:
+    with deferred_stop():
         for graph in graphs:
-            assert graph.listener is not None
-            graph.listener.poll(timeout_s=0.05 / len(graphs))
-    for graph in graphs:
-        graph._refuse_foreign()
-    for graph in graphs:
-        graph._launch()
+            graph.listener = GraphListener(graph.domain_id)
+        deadline = time.monotonic() + DISCOVERY_S
+        while time.monotonic() < deadline:
+            stop_point()
+            for graph in graphs:
+                assert graph.listener is not None
+                graph.listener.poll(timeout_s=0.05 / len(graphs))
+        for graph in graphs:
+            graph._refuse_foreign()
+        for graph in graphs:
+            stop_point()
+            graph._launch()
+        stop_point()
 
 
 def run_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
@@ -620,12 +639,16 @@ def run_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
         start_graphs(graphs)
         try:
             return wait_graphs(graphs, progress, timeout_s, on_done=Graph.finish)
-        except KeyboardInterrupt:                # Ctrl-C, SIGTERM: all at once (the recorder
-            running = [Graph._interrupt(list(graph.processes.values()))   # writes until 0.3 s
-                       for graph in graphs]                                # of silence): bags
-            deadline = time.monotonic() + INTERRUPT_GRACE_S                # closed
-            for graph, processes in zip(graphs, running):
-                graph.killed += Graph._reap(processes, deadline)
+        except KeyboardInterrupt:     # Ctrl-C, SIGTERM: every process at once. The loop's have
+            running = [Graph._interrupt(list(graph.processes.values())) for graph in graphs]
+            interrupted = time.monotonic()   # INTERRUPT_GRACE_S; a bag's writer then has
+            for graph, processes in zip(graphs, running):   # RECORDER_CLOSE_S more to write
+                loop = [p for p in processes if p.name != graph._bag_holder]   # what it holds
+                graph.killed += Graph._reap(loop, interrupted + INTERRUPT_GRACE_S)
+            for graph, processes in zip(graphs, running):   # (until 0.3 s of silence) and close
+                holder = [p for p in processes if p.name == graph._bag_holder]
+                graph.killed += Graph._reap(holder, interrupted + INTERRUPT_GRACE_S
+                                            + RECORDER_CLOSE_S)
             raise
     finally:
         for graph in graphs:
