@@ -264,14 +264,13 @@ class SlidingModeController:
         thrust = u_max[0]
         #: The rows `control_update` takes: the tau and input weights, the virtual inputs'
         #: limits, and the actuators' limits moved in by 1e-9 of their unit (a command there
-        #: sits at one); the first four also by name, views of these rows.
+        #: sits at one); the virtual inputs' limits also by name, views of these rows.
         self._weights_and_limits = np.array([
             config.tau_weights, config.input_weights,
             [0.0, -thrust, -(surface - aileron), -aileron, u_min[4], u_min[5]],
             [thrust, thrust, surface - aileron, aileron, u_max[4], u_max[5]],
             u_min + 1e-9, u_max - 1e-9])
-        self._tau_weights, self._input_weights, self._v_min, self._v_max = (
-            self._weights_and_limits[:4])
+        self._v_min, self._v_max = self._weights_and_limits[2:4]
         self._max_crab = math.radians(config.max_crab_deg)
         self._filter_s = np.array(config.estimate_filter_s)
         self._lagged = self._filter_s > 0.0                # the DOFs the low-pass acts on
