@@ -598,10 +598,8 @@ def replay_kept(graph: Graph) -> str:
     bag = graph.bag
     if bag is None or not (bag / 'bag.mcap').exists():
         return 'before the replay began; no bag was written'
-    if graph.bag_closed:
-        return f'the bag of the part replayed, {bag}, closed'
-    return (f'the bag of the part replayed, {bag}, not closed (`airship-sil recover {bag}` '
-            'rescues its messages)')
+    unclosed = graph.unclosed_bag_note().removesuffix('; ')
+    return f'the part replayed, in {bag}: {unclosed or "its bag closed"}'
 
 
 def campaign(args: argparse.Namespace) -> int:

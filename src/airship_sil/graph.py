@@ -516,10 +516,15 @@ class Graph:
         """SIGINT to the loop's processes, SIGKILL to those left after `loop_grace_s` (s); then
         the same to the recorder with `recorder_grace_s`, so that it writes the loop's last
         messages and closes the bag. Those killed are named in `killed`."""
-        loop = [p for name, p in self.processes.items() if name != self._bag_holder]
+        loop, holder = self._loop_and_bag_holder()
         self.killed += self._signal(loop, loop_grace_s)
-        if self._bag_holder in self.processes:
-            self.killed += self._signal([self.processes[self._bag_holder]], recorder_grace_s)
+        self.killed += self._signal(holder, recorder_grace_s)
+
+    def _loop_and_bag_holder(self) -> tuple[list[NodeProcess], list[NodeProcess]]:
+        """The loop's processes, and the one that writes the bag (none if none does)."""
+        loop = [p for name, p in self.processes.items() if name != self._bag_holder]
+        holder = [self.processes[self._bag_holder]] if self._bag_holder in self.processes else []
+        return loop, holder
 
     @property
     def bag(self) -> Path | None:
@@ -639,14 +644,16 @@ def run_graphs(graphs: list[Graph], progress: list[Callable[[], None] | None],
         start_graphs(graphs)
         try:
             return wait_graphs(graphs, progress, timeout_s, on_done=Graph.finish)
-        except KeyboardInterrupt:     # Ctrl-C, SIGTERM: every process at once. The loop's have
-            running = [Graph._interrupt(list(graph.processes.values())) for graph in graphs]
-            interrupted = time.monotonic()   # INTERRUPT_GRACE_S; a bag's writer then has
-            for graph, processes in zip(graphs, running):   # RECORDER_CLOSE_S more to write
-                loop = [p for p in processes if p.name != graph._bag_holder]   # what it holds
+        except KeyboardInterrupt:
+            # Ctrl-C, SIGTERM: every process at once. The loop's have INTERRUPT_GRACE_S; a bag's
+            # writer then has RECORDER_CLOSE_S more to write what it holds (until 0.3 s of
+            # silence) and close the bag.
+            interrupted = time.monotonic()
+            running = [(graph, *map(Graph._interrupt, graph._loop_and_bag_holder()))
+                       for graph in graphs]
+            for graph, loop, _ in running:
                 graph.killed += Graph._reap(loop, interrupted + INTERRUPT_GRACE_S)
-            for graph, processes in zip(graphs, running):   # (until 0.3 s of silence) and close
-                holder = [p for p in processes if p.name == graph._bag_holder]
+            for graph, _, holder in running:
                 graph.killed += Graph._reap(holder, interrupted + INTERRUPT_GRACE_S
                                             + RECORDER_CLOSE_S)
             raise
