@@ -1,9 +1,13 @@
-"""Shared fixtures: the default vehicle and its nominal parameter record; ROS domain ids."""
+"""Shared fixtures: the default vehicle and its nominal parameter record; ROS domain ids; the
+command line in a process of its own, stopped by the test."""
 
 from __future__ import annotations
 
 import itertools
 import os
+import subprocess
+import sys
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -45,3 +49,35 @@ def expected_scheduling() -> str:
                            timeout=60)
     granted = child.returncode == 0
     return f'SCHED_FIFO {RT_PRIORITY}' if granted else 'SCHED_OTHER'
+
+
+#: `stopped_command(args, ready, stop, wait)` -> (exit code, stderr, seconds from the stop).
+StoppedCommand = Callable[..., tuple[int, str, float]]
+
+
+@pytest.fixture
+def stopped_command() -> StoppedCommand:
+    """`airship-sil ARGS` in a process of its own, as a user runs it; once `ready()` holds
+    (checked after each `wait()`, for 120 s at most), `stop(process)` (a signal, a node
+    killed). Its exit code, its stderr and the seconds from the stop to its exit; the process
+    is killed if the test fails first."""
+    def run(args: list[str], ready: Callable[[], bool],
+            stop: Callable[[subprocess.Popen[str]], None],
+            wait: Callable[[], None] = lambda: time.sleep(0.02)) -> tuple[int, str, float]:
+        process = subprocess.Popen([sys.executable, '-m', 'airship_sil.cli', *args],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 120
+            while not ready():
+                assert time.monotonic() < deadline, 'the command did not get going'
+                assert process.poll() is None, process.communicate()[1]
+                wait()
+            stop(process)
+            stopped = time.monotonic()
+            _, stderr = process.communicate(timeout=60)
+            return process.returncode, stderr, time.monotonic() - stopped
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.communicate()
+    return run

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
-import sys
-import time
 
 from airship_sil.cli import main
 
@@ -35,7 +32,7 @@ def test_replay_reproduces_the_commands_and_the_other_controller_differs(
 
 
 def test_a_replay_interrupted_as_it_starts_leaves_no_bag_open(start_graph, tmp_path,
-                                                              domain_ids) -> None:
+                                                              domain_ids, stopped_command) -> None:
     """Ctrl-C while the composed replay starts (it reads the bag, then its nodes match): exit
     130 in one line, and a bag begun is closed. The loop's process holds the recorder; it was
     killed with the rest after 5 s, its bag left open, before the bag's writer had its own
@@ -44,25 +41,15 @@ def test_a_replay_interrupted_as_it_starts_leaves_no_bag_open(start_graph, tmp_p
     graph.wait(timeout_s=240)
     graph.finish()
     out = tmp_path / 'replay'
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'airship_sil.cli', 'replay', str(graph.directory / 'bag'),
-         '--out', str(out), '--domain-id', str(domain_ids())],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        while not (out / 'logs' / 'loop.log').exists():
-            assert time.monotonic() < deadline and process.poll() is None, process.stderr.read()
-            time.sleep(0.02)
-        process.send_signal(signal.SIGINT)
-        _, stderr = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
-    assert process.returncode == 130, stderr
+    code, stderr, _ = stopped_command(
+        ['replay', str(graph.directory / 'bag'), '--out', str(out),
+         '--domain-id', str(domain_ids())],
+        ready=(out / 'logs' / 'loop.log').exists,
+        stop=lambda process: process.send_signal(signal.SIGINT))
+    assert code == 130, stderr
     assert stderr.count('\n') == 1 and stderr.startswith('airship-sil: interrupted: ')
     if (out / 'bag' / 'bag.mcap').exists():
         assert (out / 'bag' / 'metadata.yaml').exists(), stderr
-        assert 'closed' in stderr
+        assert 'its bag closed' in stderr
     else:
         assert 'no bag was written' in stderr

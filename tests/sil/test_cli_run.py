@@ -237,30 +237,21 @@ def test_a_short_run_writes_strict_json_with_null_and_the_reason(tmp_path: Path)
 
 
 def test_ctrl_c_mid_run_closes_the_bag_and_writes_the_metrics_of_the_part_flown(
-        tmp_path: Path, domain_ids) -> None:
+        tmp_path: Path, domain_ids, stopped_command) -> None:
     from airship_sil.graph import GraphListener
 
     out, domain_id = tmp_path / 'interrupted', domain_ids()
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'airship_sil.cli', 'run', '--controller', 'usmc',
-         '--duration', '600', '--out', str(out), '--quiet', '--domain-id', str(domain_id)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     listener = GraphListener(domain_id)
     try:
-        deadline = time.monotonic() + 120
-        while float(listener.status('simulator').get('sim_time_s', -1)) < 2.0:
-            assert time.monotonic() < deadline, 'the run did not get going'
-            assert process.poll() is None, process.communicate()[1]
-            listener.poll(timeout_s=0.05, callbacks=50)
-        process.send_signal(signal.SIGINT)
-        interrupted = time.monotonic()
-        _, stderr = process.communicate(timeout=60)
-        stopped_s = time.monotonic() - interrupted
+        code, stderr, stopped_s = stopped_command(
+            ['run', '--controller', 'usmc', '--duration', '600', '--out', str(out), '--quiet',
+             '--domain-id', str(domain_id)],
+            ready=lambda: float(listener.status('simulator').get('sim_time_s', -1)) >= 2.0,
+            stop=lambda process: process.send_signal(signal.SIGINT),
+            wait=lambda: listener.poll(timeout_s=0.05, callbacks=50))
     finally:
         listener.close()
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, stderr
+    assert code == 130, stderr
     assert stopped_s <= 5.0                     # the nodes' grace; 2.9 s measured (README)
     assert 'Traceback' not in stderr and stderr.count('\n') == 1
     assert 'interrupted during USMC: bags closed' in stderr
@@ -298,29 +289,23 @@ def _command_line(proc_entry: Path) -> list[str]:
 
 
 def test_a_graph_that_dies_mid_run_is_named_and_the_other_keeps_its_part_flown(
-        tmp_path: Path) -> None:
+        tmp_path: Path, stopped_command) -> None:
     """Both controllers at once, the SMC's composed loop (with its recorder) killed mid-run:
     one line naming SMC and its bag to recover, the USMC stopped with it, its bag closed and
     the metrics of its part flown written."""
     out = tmp_path / 'one-dies'
-    process = subprocess.Popen([sys.executable, '-m', 'airship_sil.cli', 'run', '--duration', '600',
-                                '--out', str(out), '--quiet'],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        bags = [out / kind / 'bag' / 'bag.mcap' for kind in ('smc', 'usmc')]
-        while not all(bag.exists() and bag.stat().st_size > 300_000 for bag in bags):
-            assert time.monotonic() < deadline, 'the run did not get going'
-            assert process.poll() is None, process.communicate()[1]
-            time.sleep(0.1)
-        written = {kind: bag.stat().st_size for kind, bag in zip(('smc', 'usmc'), bags)}
+    bags = {kind: out / kind / 'bag' / 'bag.mcap' for kind in ('smc', 'usmc')}
+    written: dict[str, int] = {}
+
+    def kill_the_smc_loop(_: object) -> None:
+        written.update({kind: bag.stat().st_size for kind, bag in bags.items()})
         os.kill(_process_with_argument(str(out / 'smc' / 'ros_parameters.yaml')), signal.SIGKILL)
-        _, stderr = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
-    assert process.returncode == 1, stderr
+
+    code, stderr, _ = stopped_command(
+        ['run', '--duration', '600', '--out', str(out), '--quiet'],
+        ready=lambda: all(bag.exists() and bag.stat().st_size > 300_000 for bag in bags.values()),
+        stop=kill_the_smc_loop, wait=lambda: time.sleep(0.1))
+    assert code == 1, stderr
     assert 'Traceback' not in stderr and stderr.count('\n') == 1
     assert stderr.startswith('airship-sil: error: SMC: node loop exited with code -9; '), stderr
     assert f'`airship-sil recover {out / "smc" / "bag"}` rescues its messages' in stderr
